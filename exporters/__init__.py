@@ -1,0 +1,1 @@
+"""Exporters: one module per hydrocode format, each registering itself."""

@@ -1,0 +1,318 @@
+"""Configuration: YAML presets -> typed, frozen dataclasses.
+
+Defaults live in one place, the YAML files under ``porous_eos/presets/defaults/`` (one file per
+section). A preset (``presets/<name>.yaml``) overrides some of them, a user file overrides the
+preset, and CLI options override both::
+
+    defaults  <-  preset  <-  user file  <-  command-line options
+
+The dataclasses below give each key its type, range and unit; they carry no default values, so a
+key missing from the defaults is a bug caught at load time, not a silent fallback. Every value is
+SI (m, Pa, kg/m^3, s). Any problem is one :class:`ConfigError` line naming the key path, the value
+and what is allowed, e.g. ``packing.grains: -3 must be an integer >= 2``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Optional
+
+import yaml
+
+from .errors import ConfigError
+
+PRESETS = ("draft", "standard", "paper")
+DEFAULT_PRESET = "draft"
+
+
+def spec(doc: str, unit: str = "", *, min=None, max=None, min_exclusive=False,
+         max_exclusive=False, choices=None, min_items=None):
+    """Field metadata: what a key means and which values are allowed."""
+    return field(metadata=dict(doc=doc, unit=unit, min=min, max=max, min_exclusive=min_exclusive,
+                               max_exclusive=max_exclusive, choices=choices, min_items=min_items))
+
+
+# --------------------------------------------------------------------------------------------
+# Sections. Add a key: add a field here *and* its default in presets/defaults/<section>.yaml.
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class GradingConfig:
+    kind: str = spec("grain-size distribution", choices=("equal", "lognormal", "sieve"))
+    d50: float = spec("median grain diameter (sets the box size)", "m", min=0.0, min_exclusive=True)
+    sigma_g: float = spec("geometric standard deviation of the diameter (lognormal)", "-", min=1.0)
+    sieve_diameters: list[float] = spec("sieve opening sizes, ascending (sieve)", "m")
+    sieve_passing: list[float] = spec("mass fraction passing each sieve, ascending, 0..1 (sieve)", "-")
+
+
+@dataclass(frozen=True)
+class InsertionConfig:
+    min_diameter_ratio: float = spec(
+        "size criterion: an inserted sphere is kept if its diameter >= this times the largest",
+        "-", min=0.0, max=1.0, min_exclusive=True)
+    max_attempts: int = spec("random points tried before the space counts as full", min=1)
+
+
+@dataclass(frozen=True)
+class PackingConfig:
+    grains: int = spec("number of spheres in the periodic cell", min=2, max=20000)
+    seed: int = spec("random seed of the packing (stored in every output)", min=0)
+    grading: GradingConfig = spec("grain grading")
+    target_fraction: Optional[float] = spec(
+        "packing fraction to reach; null = grow until the ensemble jams; above the jamming "
+        "fraction the insertion algorithm adds grains", "-", min=0.0, max=0.95, min_exclusive=True)
+    growth_rate: float = spec(
+        "Lubachevsky-Stillinger growth rate: d<d>/dt over the thermal speed (slower = denser)",
+        "-", min=0.0, max=1.0, min_exclusive=True)
+    jam_pressure: float = spec(
+        "reduced pressure p = PV/(NkT) at which the ensemble counts as jammed", "-", min=10.0)
+    max_events_per_grain: int = spec("event budget per grain before the run is abandoned", min=100)
+    hardcore_fraction: float = spec(
+        "packing fraction of the Matern hard-core start", "-", min=0.0, max=0.3,
+        min_exclusive=True)
+    insertion: InsertionConfig = spec("polydisperse insertion (paper section 3.4)")
+
+
+@dataclass(frozen=True)
+class MeshConfig:
+    elements_per_box: int = spec("box length over target element size h = L/n", min=4, max=400)
+    sliver_fraction: float = spec(
+        "pieces of a grain thinner than this times h are dropped (volume reported)", "-",
+        min=0.0, max=2.0)
+    min_elements_across: float = spec(
+        "the smallest grain must be at least this many elements across", "-", min=1.0)
+    processes: int = spec("worker processes meshing grains in parallel", min=1, max=256)
+    cache: bool = spec("reuse meshes cached by a hash of (packing, mesh settings)")
+    cache_dir: str = spec("cache folder; empty = ~/.cache/porous-eos")
+
+
+@dataclass(frozen=True)
+class MaterialConfig:
+    name: str = spec("grain material name")
+    density: float = spec("solid (grain) density", "kg/m^3", min=0.0, min_exclusive=True)
+    bulk_modulus: float = spec("bulk modulus K", "Pa", min=0.0, min_exclusive=True)
+    shear_modulus: float = spec("shear modulus G", "Pa", min=0.0, min_exclusive=True)
+    yield_stress: float = spec("initial yield stress sigma_y", "Pa", min=0.0, min_exclusive=True)
+    hardening: float = spec("linear hardening modulus beta (sigma = sigma_y + beta eps_p)", "Pa",
+                            min=0.0)
+
+
+@dataclass(frozen=True)
+class FemConfig:
+    """Stage 3a: explicit FEM of the grains (element, time step, bulk viscosity, walls)."""
+
+
+@dataclass(frozen=True)
+class ContactConfig:
+    """Stage 3b: grain-grain penalty contact."""
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """Stage 3c: the compression protocol (loading, checkpoints, unloading from each rho_max)."""
+
+
+@dataclass(frozen=True)
+class FitConfig:
+    """Stage 4: branches -> EOS tables."""
+
+
+@dataclass(frozen=True)
+class Config:
+    packing: PackingConfig = spec("stage 1: random periodic sphere packing")
+    mesh: MeshConfig = spec("stage 2: gmsh tetrahedral meshing of each grain")
+    material: MaterialConfig = spec("grain material")
+    fem: FemConfig = spec("stage 3a: explicit FEM")
+    contact: ContactConfig = spec("stage 3b: grain-grain contact")
+    simulation: SimulationConfig = spec("stage 3c: compression protocol")
+    fit: FitConfig = spec("stage 4: fitting the EOS tables")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.to_dict(), sort_keys=False)
+
+    def replace(self, overrides: dict) -> "Config":
+        """A new config with ``overrides`` (nested dict) applied and validated."""
+        return build_config(merge(self.to_dict(), overrides))
+
+
+# --------------------------------------------------------------------------------------------
+# Loading and validation
+# --------------------------------------------------------------------------------------------
+
+def merge(base: dict, over: dict | None) -> dict:
+    """Recursive dict merge; ``over`` wins. Neither input is modified."""
+    out = dict(base)
+    for key, value in (over or {}).items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _read_yaml(text: str, origin: str) -> dict:
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{origin}:{where} is not valid YAML ({getattr(exc, 'problem', exc)})")
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{origin}: must be a mapping of sections, got {type(data).__name__}")
+    return data
+
+
+def _package_yaml(*parts: str) -> dict:
+    node = resources.files("porous_eos").joinpath("presets", *parts)
+    return _read_yaml(node.read_text(encoding="utf-8"), "/".join(parts))
+
+
+def default_dict() -> dict:
+    """The defaults of every section, from ``presets/defaults/<section>.yaml``."""
+    out = {}
+    for f in dataclasses.fields(Config):
+        out[f.name] = _package_yaml("defaults", f"{f.name}.yaml").get(f.name, {})
+    return out
+
+
+def preset_dict(name: str) -> dict:
+    if name not in PRESETS:
+        raise ConfigError(f"preset: {name!r} is not a preset; allowed: {', '.join(PRESETS)}")
+    return _package_yaml(f"{name}.yaml")
+
+
+def load_config(preset: str = DEFAULT_PRESET, user_file: str | Path | None = None,
+                overrides: dict | None = None) -> Config:
+    """Resolve defaults <- preset <- user file <- overrides into a validated :class:`Config`."""
+    data = merge(default_dict(), preset_dict(preset))
+    if user_file is not None:
+        path = Path(user_file)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ConfigError(f"config file {str(path)!r}: cannot be read ({exc.strerror})")
+        data = merge(data, _read_yaml(text, str(path)))
+    data = merge(data, overrides)
+    return build_config(data)
+
+
+def config_from_yaml_text(text: str) -> Config:
+    """A config stored as YAML text (e.g. in an output file), validated again."""
+    return build_config(_read_yaml(text, "stored config"))
+
+
+def build_config(data: dict) -> Config:
+    return _build(Config, data, "")
+
+
+def _fmt(value: Any) -> str:
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def _build(cls, data: Any, path: str):
+    label = path or "config"
+    if not isinstance(data, dict):
+        raise ConfigError(f"{label}: {_fmt(data)} must be a mapping")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        key = f"{path}.{unknown[0]}" if path else unknown[0]
+        raise ConfigError(f"{key}: unknown key; allowed here: {', '.join(fields)}")
+    values = {}
+    for name, f in fields.items():
+        key = f"{path}.{name}" if path else name
+        if name not in data:
+            raise ConfigError(f"{key}: missing (no default in presets/defaults)")
+        values[name] = _coerce(hints[name], data[name], key, f.metadata)
+    return cls(**values)
+
+
+def _coerce(tp, value, key: str, meta) -> Any:
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None:
+            return None
+        return _coerce(args[0], value, key, meta)
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, key)
+    if origin is list:
+        (item_tp,) = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}: {_fmt(value)} must be a list of {item_tp.__name__}")
+        if meta.get("min_items") and len(value) < meta["min_items"]:
+            raise ConfigError(f"{key}: {value} must have at least {meta['min_items']} items")
+        return [_coerce(item_tp, v, f"{key}[{i}]", meta) for i, v in enumerate(value)]
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: {_fmt(value)} must be true or false")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: {_fmt(value)} must be a string")
+        if meta.get("choices") and value not in meta["choices"]:
+            raise ConfigError(f"{key}: {value!r} is not allowed; allowed: "
+                              f"{', '.join(meta['choices'])}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key}: {_fmt(value)} must be an integer{_range_text(meta)}")
+        _check_range(value, key, meta, "an integer")
+        return value
+    if tp is float:
+        if isinstance(value, str):
+            try:  # YAML 1.1 reads "5e-4" (no dot) as a string
+                value = float(value)
+            except ValueError:
+                raise ConfigError(f"{key}: {value!r} must be a number{_range_text(meta)}") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key}: {_fmt(value)} must be a number{_range_text(meta)}")
+        value = float(value)
+        if value != value or value in (float("inf"), float("-inf")):
+            raise ConfigError(f"{key}: {value} must be a finite number")
+        _check_range(value, key, meta, "a number")
+        return value
+    raise TypeError(f"config type {tp!r} of {key} is not supported")  # programming error
+
+
+def _range_text(meta) -> str:
+    parts = []
+    if meta.get("min") is not None:
+        parts.append(f"{'>' if meta['min_exclusive'] else '>='} {meta['min']:g}")
+    if meta.get("max") is not None:
+        parts.append(f"{'<' if meta['max_exclusive'] else '<='} {meta['max']:g}")
+    unit = f" {meta['unit']}" if meta.get("unit") and meta["unit"] != "-" else ""
+    return (" " + " and ".join(parts) + unit) if parts else ""
+
+
+def _check_range(value, key, meta, kind):
+    lo, hi = meta.get("min"), meta.get("max")
+    bad = ((lo is not None and (value < lo or (meta["min_exclusive"] and value == lo))) or
+           (hi is not None and (value > hi or (meta["max_exclusive"] and value == hi))))
+    if bad:
+        raise ConfigError(f"{key}: {value:g} must be {kind}{_range_text(meta)}")
+
+
+def describe(cls=Config, path: str = "") -> list[tuple[str, str, str]]:
+    """(key path, unit, meaning) of every key: the reference table in the README."""
+    rows = []
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        key = f"{path}.{f.name}" if path else f.name
+        tp = hints[f.name]
+        if dataclasses.is_dataclass(tp):
+            rows.extend(describe(tp, key))
+        else:
+            rows.append((key, f.metadata.get("unit", ""), f.metadata.get("doc", "")))
+    return rows

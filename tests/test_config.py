@@ -1,0 +1,109 @@
+"""Configuration: presets resolve, overrides win, bad input is one clear line."""
+
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from porous_eos.config import PRESETS, build_config, describe, load_config, merge
+from porous_eos.errors import ConfigError
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_every_preset_resolves(preset):
+    cfg = load_config(preset)
+    assert cfg.packing.grains >= 2
+    assert cfg.material.density == 2650.0
+
+
+def test_paper_preset_is_the_papers_setup():
+    cfg = load_config("paper")
+    assert cfg.packing.grains == 80
+    assert cfg.mesh.elements_per_box == 40
+    assert cfg.material.bulk_modulus == 37.7e9
+    assert cfg.material.shear_modulus == 46.9e9
+    assert cfg.material.yield_stress == 40e6
+    assert cfg.material.hardening == 400e9
+
+
+def test_precedence_defaults_preset_file_overrides(tmp_path):
+    user = tmp_path / "u.yaml"
+    user.write_text("packing:\n  grains: 33\n  seed: 7\n")
+    cfg = load_config("paper", user, {"packing": {"seed": 9}})
+    assert cfg.packing.grains == 33          # file beats preset
+    assert cfg.packing.seed == 9             # CLI beats file
+    assert cfg.mesh.elements_per_box == 40   # preset beats defaults
+
+
+def test_yaml_round_trip():
+    cfg = load_config("standard")
+    assert build_config(yaml.safe_load(cfg.to_yaml())) == cfg
+
+
+def test_config_is_frozen():
+    cfg = load_config()
+    with pytest.raises(Exception):
+        cfg.packing.grains = 3
+
+
+@pytest.mark.parametrize("override, message", [
+    ({"packing": {"grains": -3}}, "packing.grains: -3 must be an integer >= 2"),
+    ({"packing": {"grains": 2.5}}, "packing.grains: 2.5 must be an integer"),
+    ({"packing": {"grainz": 3}}, "packing.grainz: unknown key"),
+    ({"packing": {"grading": {"kind": "bimodal"}}}, "packing.grading.kind: 'bimodal' is not allowed"),
+    ({"packing": {"grading": {"d50": 0}}}, "packing.grading.d50: 0 must be a number > 0"),
+    ({"material": {"density": "heavy"}}, "material.density: 'heavy' must be a number"),
+    ({"mesh": {"cache": "yes"}}, "mesh.cache: 'yes' must be true or false"),
+    ({"packing": {"target_fraction": 0.99}}, "packing.target_fraction: 0.99 must be a number"),
+])
+def test_bad_values_name_key_value_and_rule(override, message):
+    with pytest.raises(ConfigError) as err:
+        load_config("draft", overrides=override)
+    text = str(err.value)
+    assert text.startswith(message), text
+    assert "\n" not in text
+
+
+def test_yaml_number_without_dot_is_a_number():
+    cfg = load_config(overrides={"packing": {"grading": {"d50": "5e-4"}}})
+    assert cfg.packing.grading.d50 == 5e-4
+
+
+def test_bad_yaml_file_is_one_line(tmp_path):
+    user = tmp_path / "bad.yaml"
+    user.write_text("packing: [grains: 3\n")
+    with pytest.raises(ConfigError) as err:
+        load_config("draft", user)
+    assert "not valid YAML" in str(err.value)
+
+
+def test_every_key_is_documented():
+    for key, unit, doc in describe():
+        assert doc, key
+
+
+def test_merge_does_not_modify_inputs():
+    a = {"x": {"y": 1}}
+    merge(a, {"x": {"y": 2}})
+    assert a == {"x": {"y": 1}}
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "porous_eos.cli", *args],
+                          capture_output=True, text=True)
+
+
+def test_cli_config_prints_resolved_yaml():
+    res = _cli("config", "--preset", "paper")
+    assert res.returncode == 0, res.stderr
+    assert yaml.safe_load(res.stdout)["mesh"]["elements_per_box"] == 40
+
+
+def test_cli_bad_value_is_one_line_exit_2(tmp_path):
+    user = tmp_path / "u.yaml"
+    user.write_text("packing: {grains: -3}\n")
+    res = _cli("config", "--config", str(user))
+    assert res.returncode == 2
+    assert res.stderr.strip() == "Error: packing.grains: -3 must be an integer >= 2 and <= 20000"
+    assert "Traceback" not in res.stderr
