@@ -1,0 +1,70 @@
+"""SJOBO data and the validation metrics: the arithmetic checked on models with known errors."""
+
+import json
+
+import numpy as np
+import pytest
+
+from validation.sjobo import ModelEos, compare, load_sjobo, write_report
+
+
+def test_data_as_published():
+    d = load_sjobo()
+    assert d.initial_density == 1674.0 and d.solid_density == 2641.0
+    assert len(d.loading.density) == 10 and len(d.sound_speed.density) == 10
+    # the tri-axial tests reached about 100 MPa: nothing above 2250 kg/m^3 is measured
+    meas = d.loading.where("measured")
+    assert d.loading.density[meas].max() == 2250.0
+    assert d.loading.value[meas].max() == pytest.approx(98.098e6)
+    assert d.sound_speed.where("measured").sum() == 5
+    assert np.all(np.diff(d.loading.density) > 0)
+
+
+def _model_from_data(scale_p=1.0, scale_c=1.0, solid=2641.0):
+    d = load_sjobo()
+    f = solid / d.solid_density
+    return ModelEos(loading_density=d.loading.density * f, loading_pressure=d.loading.value * scale_p,
+                    rho_max=d.sound_speed.density * f, sound_speed=d.sound_speed.value * scale_c,
+                    solid_density=solid, initial_density=1674.0 * f, porosity=0.366)
+
+
+@pytest.mark.parametrize("solid", [2641.0, 2650.0])
+def test_model_equal_to_data_has_zero_error_on_the_relative_convention(solid):
+    m = compare(_model_from_data(solid=solid))
+    assert m["loading_rms_rel_error"] == pytest.approx(0.0, abs=1e-12)
+    assert all(abs(v) < 1e-12 for v in m["sound_speed_rel_error"].values())
+    assert set(m["loading_rel_error"]) == {"1739.5", "1873.8", "1997.0", "2143.8", "2250.0"}
+
+
+def test_known_pressure_and_speed_offsets_are_recovered():
+    m = compare(_model_from_data(scale_p=1.1, scale_c=0.8))
+    assert m["loading_rms_rel_error"] == pytest.approx(0.1)
+    for v in m["loading_rel_error"].values():
+        assert v == pytest.approx(0.1)
+    for v in m["sound_speed_rel_error"].values():
+        assert v == pytest.approx(-0.2)
+
+
+def test_absolute_convention_differs_when_solid_densities_differ():
+    m = compare(_model_from_data(solid=2650.0))
+    # at equal absolute density the model (shifted right by 0.34 %) is softer
+    assert all(v < 0 for v in m["loading_rel_error_absolute"].values())
+
+
+def test_outside_model_range_is_null_never_extrapolated():
+    model = _model_from_data()
+    model.rho_max = model.rho_max[3:]
+    model.sound_speed = model.sound_speed[3:]
+    m = compare(model)
+    assert m["sound_speed_rel_error"]["1674.0"] is None
+    assert m["sound_speed_rel_error"]["2300.0"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_report_files(tmp_path):
+    model = _model_from_data()
+    model.unloading = [(2000.0, np.array([1950.0, 2000.0]), np.array([0.0, 30e6]))]
+    write_report(model, tmp_path)
+    for name in ("loading.png", "sound_speed.png", "unloading.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert "density_convention" in metrics

@@ -1,0 +1,1 @@
+"""Validation of porous-eos models against measured soil data (SJOBO sand)."""

@@ -1,0 +1,239 @@
+"""Validation against SJOBO dry sand (Laine 2001, Table 2): metrics and plots.
+
+The paper calibrates on SJOBO's loading curve (its Fig. 5) and validates on SJOBO's sound speed
+(Fig. 8). This module compares a model EOS with the same data:
+
+* ``loading_rel_error``: (P_model - P_sjobo) / P_sjobo at each *measured* SJOBO loading point;
+* ``loading_rms_rel_error``: the RMS of those over the measured range, 1739.5-2250 kg/m^3;
+* ``sound_speed_rel_error``: (c_model - c_sjobo) / c_sjobo at each *measured* sound-speed point.
+
+Extrapolated points (the AUTODYN polynomial above 100 MPa, the linear sound-speed extrapolation,
+the granite values) carry weight 0: they are reported in ``*_extrapolated`` entries, never mixed
+into the headline numbers.
+
+Density convention. The model's solid density (quartz, 2650 kg/m^3) and initial density (from its
+packing) differ from SJOBO's (2641; 1674). The metrics compare at equal *density relative to the
+solid*, ρ/ρs: a model density ρ_m corresponds to SJOBO density ρ_m · ρs,SJOBO / ρs,model. Both
+curves then reach full pore closure at the same abscissa, which is what the high-pressure branch
+is governed by (paper section 3), and the comparison does not reward or penalise the 0.3% solid
+density mismatch. The same errors at equal *absolute* density are reported as well
+(``*_absolute``) so that the choice can be judged.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+DATA_DIR = Path(__file__).resolve().parent / "data"
+MPA = 1e6
+
+
+@dataclass(frozen=True)
+class Points:
+    """Published points: density (kg/m^3), value (SI: Pa or m/s), provenance kind per point."""
+
+    density: np.ndarray
+    value: np.ndarray
+    kind: tuple[str, ...]
+
+    def where(self, kind: str) -> np.ndarray:
+        return np.array([k == kind for k in self.kind])
+
+
+@dataclass(frozen=True)
+class Sjobo:
+    loading: Points          # pressure, Pa
+    sound_speed: Points      # m/s
+    initial_density: float   # kg/m^3
+    solid_density: float     # kg/m^3
+
+
+def _read_points(path: Path, value_column: str, scale: float) -> tuple[Points, dict]:
+    meta = {}
+    rows = []
+    with open(path, encoding="utf-8") as fh:
+        lines = []
+        for line in fh:
+            if line.startswith("#"):
+                key, sep, value = line[1:].partition("=")
+                if sep and key.strip().endswith(("_kg_m3",)):  # machine-readable header lines
+                    meta[key.strip()] = float(value)
+            elif line.strip():
+                lines.append(line)
+    for row in csv.DictReader(lines):
+        rows.append((float(row["density_kg_m3"]), float(row[value_column]) * scale, row["kind"]))
+    density, value, kind = zip(*rows)
+    return Points(np.array(density), np.array(value), tuple(kind)), meta
+
+
+def load_sjobo(data_dir: Path = DATA_DIR) -> Sjobo:
+    loading, meta = _read_points(data_dir / "sjobo_compaction.csv", "pressure_MPa", MPA)
+    sound, _ = _read_points(data_dir / "sjobo_sound_speed.csv", "sound_speed_m_s", 1.0)
+    return Sjobo(loading, sound, meta["rho0_kg_m3"], meta["rhos_kg_m3"])
+
+
+@dataclass
+class ModelEos:
+    """What validation needs of a model EOS (SI units)."""
+
+    loading_density: np.ndarray
+    loading_pressure: np.ndarray
+    rho_max: np.ndarray
+    sound_speed: np.ndarray
+    solid_density: float
+    initial_density: float
+    porosity: float
+    unloading: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
+    label: str = "porous-eos"
+
+
+def _interp_or_nan(x, xp, fp):
+    """Linear interpolation; NaN outside the model's range (never extrapolate a model)."""
+    xp = np.asarray(xp, float)
+    fp = np.asarray(fp, float)
+    order = np.argsort(xp)
+    xp, fp = xp[order], fp[order]
+    out = np.interp(x, xp, fp)
+    out = np.where((np.asarray(x) < xp[0]) | (np.asarray(x) > xp[-1]), np.nan, out)
+    return out
+
+
+def _rel_errors(model_value_at, points: Points, rho_model):
+    model = model_value_at(rho_model)
+    with np.errstate(divide="ignore", invalid="ignore"):  # the reference point has P = 0
+        return np.where(points.value != 0, (model - points.value) / np.where(
+            points.value != 0, points.value, 1.0), np.nan)
+
+
+def _keyed(density, values):
+    return {f"{d:.1f}": (None if not np.isfinite(v) else float(v)) for d, v in zip(density, values)}
+
+
+def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
+    """The metrics dictionary written to metrics.json (errors are fractions, not percent)."""
+    data = data or load_sjobo()
+    to_model = model.solid_density / data.solid_density  # relative-to-solid convention
+
+    def pressure_at(rho):
+        return _interp_or_nan(rho, model.loading_density, model.loading_pressure)
+
+    def speed_at(rho):
+        return _interp_or_nan(rho, model.rho_max, model.sound_speed)
+
+    out: dict = {
+        "density_convention": (
+            "relative to solid: model density = SJOBO density x rho_s,model / rho_s,SJOBO "
+            f"= x {to_model:.5f}; *_absolute entries compare at equal absolute density"),
+        "model_label": model.label,
+        "model_initial_density_kg_m3": float(model.initial_density),
+        "model_porosity": float(model.porosity),
+        "model_solid_density_kg_m3": float(model.solid_density),
+        "sjobo_initial_density_kg_m3": data.initial_density,
+        "sjobo_solid_density_kg_m3": data.solid_density,
+    }
+    for convention, factor in (("", to_model), ("_absolute", 1.0)):
+        lp = data.loading
+        meas = lp.where("measured")
+        extra = lp.where("extrapolated")
+        errors = _rel_errors(pressure_at, lp, lp.density * factor)
+        out[f"loading_rel_error{convention}"] = _keyed(lp.density[meas], errors[meas])
+        out[f"loading_rel_error_extrapolated{convention}"] = _keyed(lp.density[extra],
+                                                                    errors[extra])
+        finite = errors[meas][np.isfinite(errors[meas])]
+        out[f"loading_rms_rel_error{convention}"] = (
+            float(np.sqrt(np.mean(finite ** 2))) if len(finite) == meas.sum() else None)
+        sp = data.sound_speed
+        meas = sp.where("measured")
+        errors = _rel_errors(speed_at, sp, sp.density * factor)
+        out[f"sound_speed_rel_error{convention}"] = _keyed(sp.density[meas], errors[meas])
+        out[f"sound_speed_rel_error_extrapolated{convention}"] = _keyed(sp.density[~meas],
+                                                                        errors[~meas])
+    out["loading_rms_range_kg_m3"] = [float(data.loading.density[data.loading.where("measured")].min()),
+                                      float(data.loading.density[data.loading.where("measured")].max())]
+    out["notes"] = ("errors are fractions; null = the SJOBO density lies outside the model's "
+                    "simulated range (a model is never extrapolated)")
+    return out
+
+
+def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
+    """loading.png (Fig. 5), sound_speed.png (Fig. 8), unloading.png (Fig. 7)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = data or load_sjobo()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    to_model = model.solid_density / data.solid_density
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(model.loading_density, model.loading_pressure / MPA, "-", color="C0",
+            label=f"{model.label} loading")
+    lp = data.loading
+    for kind, style in (("measured", dict(marker="s", color="k", ls="none")),
+                        ("reference", dict(marker="s", color="k", ls="none", mfc="none"))):
+        sel = lp.where(kind)
+        ax.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, label=f"SJOBO {kind}", **style)
+    sel = lp.where("extrapolated") | lp.where("measured")
+    ax.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, "k:",
+            label="AUTODYN extrapolation")
+    ax.set_xlabel("density ρ (kg/m³; SJOBO scaled to the model's solid density)")
+    ax.set_ylabel("pressure P (MPa)")
+    ax.set_title("Loading: model against SJOBO sand (paper Fig. 5)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    written.append(_save(fig, out_dir / "loading.png"))
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(model.rho_max, model.sound_speed, "o-", color="C0", label=f"{model.label} c(ρmax)")
+    sp = data.sound_speed
+    for kind, style in (("measured", dict(marker="s", color="k")),
+                        ("extrapolated", dict(marker="^", color="0.4")),
+                        ("granite", dict(marker="v", color="0.6"))):
+        sel = sp.where(kind)
+        ax.plot(sp.density[sel] * to_model, sp.value[sel], ls="none",
+                label=f"SJOBO {kind}", **style)
+    ax.set_xlabel("peak previous density ρmax (kg/m³)")
+    ax.set_ylabel("bulk sound speed c (m/s)")
+    ax.set_title("Unloading sound speed (paper Fig. 8)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    written.append(_save(fig, out_dir / "sound_speed.png"))
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(model.loading_density, model.loading_pressure / MPA, "k-", label="loading")
+    for k, (rho_max, density, pressure) in enumerate(model.unloading):
+        ax.plot(density, pressure / MPA, "-", color=f"C{k % 10}",
+                label=f"unloading from {rho_max:.0f} kg/m³")
+    ax.set_xlabel("density ρ (kg/m³)")
+    ax.set_ylabel("pressure P (MPa)")
+    ax.set_title("Unloading from several peak densities (paper Fig. 7)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    written.append(_save(fig, out_dir / "unloading.png"))
+    return written
+
+
+def _save(fig, path: Path) -> Path:
+    from porous_eos.io import atomic_path
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png")
+    plt.close(fig)
+    return path
+
+
+def write_report(model: ModelEos, out_dir: Path) -> dict:
+    out_dir = Path(out_dir)
+    metrics = compare(model)
+    plot_all(model, out_dir)
+    from porous_eos.io import atomic_path
+    with atomic_path(out_dir / "metrics.json") as tmp:
+        tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
