@@ -237,3 +237,24 @@ def write_report(model: ModelEos, out_dir: Path) -> dict:
     with atomic_path(out_dir / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
+
+
+def model_from_eos_file(path) -> ModelEos:
+    """The model curves of a porous-eos EOS file (``porous-eos build`` output).
+
+    The loading curve is the *simulated* one only (the fitted table's extension beyond the last
+    simulated density is the solid's bulk response, not a prediction to validate); c(ρmax) is the
+    fitted value at each simulated branch.
+    """
+    from porous_eos.table import read_eos_file
+
+    eos = read_eos_file(path)
+    t = eos.tables
+    keep = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
+    return ModelEos(
+        loading_density=t.loading_density[keep], loading_pressure=t.loading_pressure[keep],
+        rho_max=np.asarray(t.sound_speed_rho_max), sound_speed=np.asarray(t.sound_speed_c),
+        solid_density=float(t.solid_density), initial_density=float(t.initial_density),
+        porosity=float(eos.packing.porosity),
+        unloading=[(float(b.rho_max), b.density, b.pressure) for b in eos.branches.unloading],
+        label=f"porous-eos {eos.package_version} ({eos.packing.n} grains)")

@@ -1,0 +1,284 @@
+"""The data passed from ``simulate`` to ``fit``: the loading history and the unloading branches.
+
+Everything is SI: time s, density kg/m^3, pressure Pa (positive in compression), forces N,
+energies J. A :class:`History` is one run (the loading run, or one unloading run from a
+checkpoint); :class:`Branches` is the whole protocol's result (paper section 3.3)::
+
+    Branches
+      loading     History            (one run, from the initial density to the largest)
+      unloading   list[History]      (one per rho_max, each starting at its checkpoint)
+      solid_density, bulk_modulus    (the grain material, for the extension beyond closure)
+
+In HDF5 (the simulate output and the EOS file alike) this is the ``/loading`` group and one
+``/unloading/<k>`` group per branch, ``k = 0, 1, ...`` in ascending ``rho_max``. Every dataset has
+a ``units`` attribute; energies live in a ``energies`` sub-group, one dataset per name.
+
+Energy names: ``external_work`` is the work done by the walls; every other entry is energy
+stored or dissipated inside the RVE (``kinetic``, ``elastic``, ``plastic``, ``contact``,
+``damping`` ...). The energy-balance error is then
+``max_t |external_work - sum(others)| / max_t |external_work|``
+(:meth:`History.energy_balance_error`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import FileFormatError, SimulationError
+from .io import atomic_h5, open_h5, require_group, write_dataset
+
+#: Name of the energy entry holding the work done by the walls on the RVE.
+EXTERNAL_WORK = "external_work"
+
+
+@dataclass
+class History:
+    """One run's time series. Arrays share their first dimension ``n`` (the recorded steps).
+
+    time         (n,) s
+    density      (n,) kg/m^3, bulk density of the RVE (grain mass over box volume)
+    pressure     (n,) Pa, mean wall pressure, positive in compression
+    wall_forces  (n, 3) or (n, 6) N, force on each wall (three moving walls, or all six)
+    energies     {name: (n,) J}, see the module docstring for the names
+    contacts     (n,) number of grain-grain contacts
+    rho_max      kg/m^3, the peak density this unloading run starts from (None for loading)
+    attrs        free-form run information (strain rate, mode, steps, wall time ...)
+    """
+
+    time: np.ndarray
+    density: np.ndarray
+    pressure: np.ndarray
+    wall_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    energies: dict = field(default_factory=dict)
+    contacts: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rho_max: float | None = None
+    attrs: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.time = np.asarray(self.time, dtype=np.float64).reshape(-1)
+        self.density = np.asarray(self.density, dtype=np.float64).reshape(-1)
+        self.pressure = np.asarray(self.pressure, dtype=np.float64).reshape(-1)
+        n = len(self.time)
+        what = "unloading branch" if self.rho_max is not None else "loading history"
+        for name in ("density", "pressure"):
+            if len(getattr(self, name)) != n:
+                raise SimulationError(f"{what}: {name} has {len(getattr(self, name))} values "
+                                      f"but time has {n}; they must be equal")
+        wf = np.asarray(self.wall_forces, dtype=np.float64)
+        if wf.size == 0:
+            wf = np.zeros((0, 3))
+        if wf.ndim != 2 or wf.shape[1] not in (3, 6) or (len(wf) not in (0, n)):
+            raise SimulationError(f"{what}: wall_forces has shape {wf.shape}; allowed (n, 3) or "
+                                  f"(n, 6) with n = {n}")
+        self.wall_forces = wf
+        energies = {}
+        for key, value in dict(self.energies).items():
+            arr = np.asarray(value, dtype=np.float64).reshape(-1)
+            if len(arr) != n:
+                raise SimulationError(f"{what}: energy {key!r} has {len(arr)} values, time {n}")
+            energies[str(key)] = arr
+        self.energies = energies
+        contacts = np.asarray(self.contacts).reshape(-1)
+        if len(contacts) not in (0, n):
+            raise SimulationError(f"{what}: contacts has {len(contacts)} values, time {n}")
+        self.contacts = contacts
+        if self.rho_max is not None:
+            self.rho_max = float(self.rho_max)
+        if n < 2:
+            raise SimulationError(f"{what}: {n} recorded steps; at least 2 are needed")
+        if not (np.all(np.isfinite(self.density)) and np.all(np.isfinite(self.pressure))):
+            raise SimulationError(f"{what}: density and pressure must be finite numbers")
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def energy_balance_error(self) -> float:
+        """``max |W_ext - sum(stored + dissipated)| / max |W_ext|``; NaN without the terms."""
+        if EXTERNAL_WORK not in self.energies or len(self.energies) < 2:
+            return float("nan")
+        work = self.energies[EXTERNAL_WORK]
+        scale = float(np.max(np.abs(work)))
+        if scale == 0.0:
+            return float("nan")
+        inside = sum(v for k, v in self.energies.items() if k != EXTERNAL_WORK)
+        return float(np.max(np.abs(work - inside)) / scale)
+
+    # ---- HDF5 ---------------------------------------------------------------------------
+    def write_group(self, group) -> None:
+        write_dataset(group, "time", self.time, "s")
+        write_dataset(group, "density", self.density, "kg/m^3")
+        write_dataset(group, "pressure", self.pressure, "Pa")
+        write_dataset(group, "wall_forces", self.wall_forces, "N")
+        write_dataset(group, "contacts", self.contacts, "1")
+        eg = group.require_group("energies")
+        for key, value in self.energies.items():
+            write_dataset(eg, key, value, "J")
+        if self.rho_max is not None:
+            group.attrs["rho_max"] = self.rho_max
+            group.attrs["rho_max_units"] = "kg/m^3"
+        group.attrs["attrs"] = json.dumps(self.attrs, default=float)
+
+    @classmethod
+    def read_group(cls, group, origin: str = "file") -> "History":
+        for name in ("time", "density", "pressure"):
+            if name not in group:
+                raise FileFormatError(f"{origin}: {group.name} has no {name!r} dataset")
+        energies = {k: v[()] for k, v in group["energies"].items()} if "energies" in group \
+            else {}
+        rho_max = group.attrs.get("rho_max")
+        try:
+            return cls(
+                time=group["time"][()], density=group["density"][()],
+                pressure=group["pressure"][()],
+                wall_forces=group["wall_forces"][()] if "wall_forces" in group else None,
+                energies=energies,
+                contacts=group["contacts"][()] if "contacts" in group else np.zeros(0),
+                rho_max=None if rho_max is None else float(rho_max),
+                attrs=json.loads(group.attrs.get("attrs", "{}")),
+            )
+        except SimulationError as exc:
+            raise FileFormatError(f"{origin}: {group.name}: {exc}") from None
+
+
+@dataclass
+class Branches:
+    """The compression protocol's result: one loading history, one unloading branch per rho_max.
+
+    solid_density  kg/m^3, density of the grain material (rho_s)
+    bulk_modulus   Pa, bulk modulus K of the grain material; c_s = sqrt(K / rho_s)
+    """
+
+    loading: History
+    unloading: list
+    solid_density: float
+    bulk_modulus: float
+    attrs: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.solid_density = float(self.solid_density)
+        self.bulk_modulus = float(self.bulk_modulus)
+        if not self.solid_density > 0:
+            raise SimulationError(f"branches.solid_density: {self.solid_density} must be > 0 "
+                                  "kg/m^3")
+        if not self.bulk_modulus > 0:
+            raise SimulationError(f"branches.bulk_modulus: {self.bulk_modulus} must be > 0 Pa")
+        for k, h in enumerate(self.unloading):
+            if h.rho_max is None:
+                raise SimulationError(f"branches.unloading[{k}]: has no rho_max")
+        self.unloading = sorted(self.unloading, key=lambda h: h.rho_max)
+
+    @property
+    def rho_max(self) -> np.ndarray:
+        return np.array([h.rho_max for h in self.unloading])
+
+    @property
+    def solid_sound_speed(self) -> float:
+        """Bulk sound speed of the grain material, sqrt(K / rho_s), m/s."""
+        return float(np.sqrt(self.bulk_modulus / self.solid_density))
+
+    def write_groups(self, root) -> None:
+        """Write ``/loading`` and ``/unloading/<k>`` into an open HDF5 file or group."""
+        lg = root.require_group("loading")
+        self.loading.write_group(lg)
+        lg.attrs["solid_density"] = self.solid_density
+        lg.attrs["solid_density_units"] = "kg/m^3"
+        lg.attrs["bulk_modulus"] = self.bulk_modulus
+        lg.attrs["bulk_modulus_units"] = "Pa"
+        lg.attrs["branches_attrs"] = json.dumps(self.attrs, default=float)
+        ug = root.require_group("unloading")
+        ug.attrs["count"] = len(self.unloading)
+        for k, h in enumerate(self.unloading):
+            h.write_group(ug.require_group(str(k)))
+
+    @classmethod
+    def read_groups(cls, root, origin: str = "file") -> "Branches":
+        lg = require_group(root, "loading", origin)
+        ug = require_group(root, "unloading", origin)
+        for name in ("solid_density", "bulk_modulus"):
+            if name not in lg.attrs:
+                raise FileFormatError(f"{origin}: /loading has no {name!r} attribute")
+        count = int(ug.attrs.get("count", len(ug)))
+        missing = [str(k) for k in range(count) if str(k) not in ug]
+        if missing:
+            raise FileFormatError(f"{origin}: /unloading has no group {missing[0]!r} "
+                                  f"(expected {count} branches)")
+        try:
+            return cls(
+                loading=History.read_group(lg, origin),
+                unloading=[History.read_group(ug[str(k)], origin) for k in range(count)],
+                solid_density=float(lg.attrs["solid_density"]),
+                bulk_modulus=float(lg.attrs["bulk_modulus"]),
+                attrs=json.loads(lg.attrs.get("branches_attrs", "{}")),
+            )
+        except SimulationError as exc:
+            raise FileFormatError(f"{origin}: {exc}") from None
+
+    def save(self, path: str | Path) -> None:
+        """A stand-alone branches file (atomic): root ``format = "porous-eos-branches"``."""
+        from . import __version__
+        with atomic_h5(path) as f:
+            f.attrs["format"] = "porous-eos-branches"
+            f.attrs["format_version"] = "1.0"
+            f.attrs["package_version"] = __version__
+            self.write_groups(f)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Branches":
+        with open_h5(path) as f:
+            return cls.read_groups(f, str(path))
+
+
+def synthetic_branches(*, rho0: float = 1650.0, rho_end: float = 2800.0, a: float = 0.1,
+                       b: float = 3.0, rho_max=(1900.0, 2100.0, 2300.0, 2500.0, 2700.0),
+                       sound_speed=None, solid_density: float = 2650.0,
+                       bulk_modulus: float = 37.7e9, points: int = 400,
+                       noise: float = 0.0, seed: int = 0) -> Branches:
+    """Branches with a known answer, for tests and demonstrations of the fit and the exporters.
+
+    Loading: P = a (rho - rho0)^b (Pa, rho in kg/m^3; the defaults give 152 MPa at 2800).
+    Unloading from each rho_max: a straight line of slope c^2 (``sound_speed``: a callable of
+    rho_max or a sequence, m/s; default c = 300 + 1.2 (rho_max - rho0)) down to zero pressure,
+    then a few zero-pressure samples.
+    ``noise`` adds Gaussian noise of that fraction of each branch's peak pressure (seeded).
+    Energies (of an RVE holding 1 kg of grains): the walls' work W = integral P d(1/rho), split
+    80/20 into plastic and elastic parts, so the energy balance closes exactly.
+    """
+    rng = np.random.default_rng(seed)
+    volume_per_mass = lambda r: 1.0 / r                         # noqa: E731 - m^3/kg
+    if sound_speed is None:
+        sound_speed = lambda rm: 300.0 + 1.2 * (rm - rho0)      # noqa: E731
+    if callable(sound_speed):
+        speeds = [float(sound_speed(rm)) for rm in rho_max]
+    else:
+        speeds = [float(c) for c in sound_speed]
+        if len(speeds) != len(rho_max):
+            raise ValueError(f"sound_speed has {len(speeds)} values for {len(rho_max)} rho_max")
+
+    rho = np.linspace(rho0, rho_end, points)
+    p = a * (rho - rho0) ** b
+    t = np.linspace(0.0, 1e-4, points)
+    dv = -np.diff(volume_per_mass(rho), prepend=volume_per_mass(rho[0]))   # > 0 in compression
+    work = np.cumsum(p * dv)                                    # J per kg of grains
+    scale_p = p.max()
+    p_noisy = p + noise * scale_p * rng.standard_normal(points)
+    loading = History(time=t, density=rho, pressure=p_noisy,
+                      wall_forces=np.tile(p_noisy[:, None], (1, 3)),
+                      energies={EXTERNAL_WORK: work, "plastic": 0.8 * work,
+                                "elastic": 0.2 * work},
+                      contacts=np.linspace(100, 600, points).astype(int),
+                      attrs={"synthetic": True, "a_Pa": a, "b": b})
+    unloading = []
+    for rm, c in zip(rho_max, speeds):
+        top = a * (rm - rho0) ** b
+        rz = rm - top / c ** 2
+        r = np.concatenate([np.linspace(rm, rz, points // 2), rz - np.linspace(1, 5, 5)])
+        q = np.maximum(top - c ** 2 * (rm - r), 0.0)
+        q = q + noise * top * rng.standard_normal(len(r)) * (q > 0)
+        unloading.append(History(time=np.linspace(0.0, 1e-5, len(r)), density=r, pressure=q,
+                                 rho_max=rm, attrs={"synthetic": True, "c_m_s": c}))
+    return Branches(loading=loading, unloading=unloading, solid_density=solid_density,
+                    bulk_modulus=bulk_modulus, attrs={"synthetic": True})

@@ -1,0 +1,118 @@
+"""Figures of an EOS file (PNG, matplotlib Agg). Values are SI inside; the axes show MPa, kg/m^3,
+m/s, µs and kJ (conversions happen only here, at the edge).
+
+- ``loading_unloading.png``: the loading curve with the family of unloading curves (paper Fig. 7)
+- ``sound_speed.png``: c against rho_max (paper Fig. 8)
+- ``energy_balance.png``: the energies of the loading run against time, and the balance error
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .branches import EXTERNAL_WORK  # noqa: E402
+from .io import atomic_path  # noqa: E402
+
+MPA = 1e6
+
+
+def _save(fig, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def plot_loading_unloading(eos, path) -> Path:
+    """Loading data and fit, every simulated unloading branch and the fitted surface's curve
+    from the same rho_max, and the 10-point table (paper Fig. 7)."""
+    t, br = eos.tables, eos.branches
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.plot(br.loading.density, br.loading.pressure / MPA, ".", ms=2, color="0.6",
+            label="loading (simulated)")
+    ax.plot(t.loading_density, t.loading_pressure / MPA, "-", color="k", lw=1.5,
+            label="loading fit (monotone)")
+    colors = plt.cm.viridis(np.linspace(0.1, 0.9, max(len(br.unloading), 1)))
+    for h, col in zip(br.unloading, colors):
+        ax.plot(h.density, h.pressure / MPA, ".", ms=2, color=col)
+        rho = np.linspace(t.initial_density, h.rho_max, 200)
+        ax.plot(rho, t.unloading_pressure(rho, h.rho_max) / MPA, "-", color=col, lw=1,
+                label=f"unloading from {h.rho_max:.0f} kg/m$^3$")
+    ax.plot(t.loading_knot_density, t.loading_knot_pressure / MPA, "s", mfc="none", color="r",
+            label=f"{len(t.loading_knot_density)}-point table")
+    ax.axvline(t.solid_density, color="0.5", ls=":", lw=1)
+    top = max(float(np.max(br.loading.pressure)), float(t.loading_pressure_at(
+        t.last_simulated_density))) / MPA
+    ax.set_ylim(0, 1.1 * top)
+    ax.set_xlim(t.initial_density - 20, t.last_simulated_density + 40)
+    ax.set_xlabel("density ρ (kg/m$^3$)")
+    ax.set_ylabel("pressure P (MPa)")
+    ax.set_title("Loading and unloading branches (cf. paper Fig. 7)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    return _save(fig, Path(path))
+
+
+def plot_sound_speed(eos, path) -> Path:
+    """c(rho_max): per-branch fits with error bars, the monotone c and the table (Fig. 8)."""
+    t = eos.tables
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.errorbar(t.sound_speed_rho_max, t.sound_speed_c_raw, yerr=t.sound_speed_c_error, fmt="o",
+                ms=4, capsize=3, color="C0", label="c = √(dP/dρ) at unloading start")
+    ax.plot(t.c_curve_density, t.c_curve_c, "-", color="k", lw=1.2,
+            label="monotone c(ρ), extended to the solid")
+    ax.plot(t.c_knot_density, t.c_knot_c, "s", mfc="none", color="r",
+            label=f"{len(t.c_knot_density)}-point table")
+    ax.axhline(t.solid_sound_speed, color="0.5", ls=":", lw=1,
+               label=f"solid c$_s$ = √(K/ρ$_s$) = {t.solid_sound_speed:.0f} m/s")
+    ax.set_xlabel("peak density ρ$_{max}$ (kg/m$^3$)")
+    ax.set_ylabel("bulk sound speed c (m/s)")
+    ax.set_title("Sound speed at the start of unloading (cf. paper Fig. 8)")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3)
+    return _save(fig, Path(path))
+
+
+def plot_energy_balance(eos, path) -> Path:
+    """Energies of the loading run against time; the wall work against the sum of the rest."""
+    h = eos.branches.loading
+    fig, ax = plt.subplots(figsize=(7, 5))
+    time_us = h.time * 1e6
+    if h.energies:
+        for name, e in h.energies.items():
+            ax.plot(time_us, e / 1e3, lw=1.5 if name == EXTERNAL_WORK else 1,
+                    ls="-" if name == EXTERNAL_WORK else "--", label=name)
+        inside = [v for k, v in h.energies.items() if k != EXTERNAL_WORK]
+        if inside and EXTERNAL_WORK in h.energies:
+            ax.plot(time_us, sum(inside) / 1e3, ":", color="k", lw=1.5,
+                    label="sum of all but external work")
+        err = h.energy_balance_error()
+        ax.set_title(f"Energy balance of the loading run (largest error {err:.2%})"
+                     if np.isfinite(err) else "Energies of the loading run")
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no energies recorded", ha="center", va="center",
+                transform=ax.transAxes)
+        ax.set_title("Energy balance of the loading run")
+    ax.set_xlabel("time t (µs)")
+    ax.set_ylabel("energy (kJ)")
+    ax.grid(alpha=0.3)
+    return _save(fig, Path(path))
+
+
+def plot_eos_file(eos, out_dir) -> list[Path]:
+    """All three figures of an EOS file (path or :class:`~porous_eos.table.EosFile`)."""
+    from .table import EosFile, read_eos_file
+    if not isinstance(eos, EosFile):
+        eos = read_eos_file(eos)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return [plot_loading_unloading(eos, out / "loading_unloading.png"),
+            plot_sound_speed(eos, out / "sound_speed.png"),
+            plot_energy_balance(eos, out / "energy_balance.png")]

@@ -1,0 +1,290 @@
+"""The EOS file: one HDF5 file holding a build's inputs, branches, tables and quality figures.
+
+Schema (documented in ``docs/eos_file.md``; every dataset has a ``units`` attribute, SI)::
+
+    /                 attrs format="porous-eos", format_version="1.0", package_version,
+                      created (UTC ISO 8601), seed, config (the resolved config, YAML text)
+    /packing          Packing.write_group (centers, radii, box_length ...)
+    /mesh             attrs: mesh summary and quality numbers (or GrainMesh.write_group)
+    /material         attrs: the grain material (density, bulk_modulus ... with <name>_units)
+    /loading          History: time, density, pressure, wall_forces, contacts, energies/*
+    /unloading/<k>    History with attr rho_max, k = 0, 1, ... ascending rho_max
+    /table/loading    density, pressure (fitted curve), knot_density, knot_pressure
+    /table/sound_speed rho_max, c, c_error, c_raw, curve_density, curve_c, knot_density, knot_c
+    /table/unloading  density, rho_max, pressure (grid: rows rho_max, columns density),
+                      shape_s, shape_f, branch_rho_max, branch_rho_zero
+    /quality          one scalar dataset per figure (energy balance, fit and knot errors)
+
+The major version changes when a reader of the old version could misread a new file; a reader
+refuses an unknown major version. Writes are atomic (temporary file, then rename).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .branches import Branches
+from .errors import FileFormatError
+from .fit import EosTables
+from .io import atomic_h5, open_h5, require_group, write_dataset
+
+FORMAT = "porous-eos"
+FORMAT_VERSION = "1.0"
+SUPPORTED_MAJOR = 1
+
+REQUIRED_GROUPS = ("packing", "mesh", "material", "loading", "unloading", "table/loading",
+                   "table/sound_speed", "table/unloading", "quality")
+
+# (group, dataset, EosTables attribute, units)
+_TABLE_DATASETS = (
+    ("table/loading", "density", "loading_density", "kg/m^3"),
+    ("table/loading", "pressure", "loading_pressure", "Pa"),
+    ("table/loading", "knot_density", "loading_knot_density", "kg/m^3"),
+    ("table/loading", "knot_pressure", "loading_knot_pressure", "Pa"),
+    ("table/sound_speed", "rho_max", "sound_speed_rho_max", "kg/m^3"),
+    ("table/sound_speed", "c", "sound_speed_c", "m/s"),
+    ("table/sound_speed", "c_error", "sound_speed_c_error", "m/s"),
+    ("table/sound_speed", "c_raw", "sound_speed_c_raw", "m/s"),
+    ("table/sound_speed", "curve_density", "c_curve_density", "kg/m^3"),
+    ("table/sound_speed", "curve_c", "c_curve_c", "m/s"),
+    ("table/sound_speed", "knot_density", "c_knot_density", "kg/m^3"),
+    ("table/sound_speed", "knot_c", "c_knot_c", "m/s"),
+    ("table/unloading", "density", "surface_density", "kg/m^3"),
+    ("table/unloading", "rho_max", "surface_rho_max", "kg/m^3"),
+    ("table/unloading", "pressure", "surface_pressure", "Pa"),
+    ("table/unloading", "shape_s", "shape_s", "1"),
+    ("table/unloading", "shape_f", "shape_f", "1"),
+    ("table/unloading", "branch_rho_max", "branch_rho_max", "kg/m^3"),
+    ("table/unloading", "branch_rho_zero", "branch_rho_zero", "kg/m^3"),
+)
+
+# scalar attributes of /table/loading: (EosTables attribute, units)
+_TABLE_SCALARS = (("initial_density", "kg/m^3"), ("solid_density", "kg/m^3"),
+                  ("bulk_modulus", "Pa"), ("last_simulated_density", "kg/m^3"))
+
+
+@dataclass
+class EosFile:
+    """What :func:`read_eos_file` returns."""
+    path: Path
+    format_version: str
+    package_version: str
+    created: str
+    seed: int | None
+    config_text: str
+    packing: object          # porous_eos.packing.model.Packing
+    mesh: dict
+    material: dict
+    branches: Branches
+    tables: EosTables
+    quality: dict            # name -> (value, units)
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing
+# ---------------------------------------------------------------------------------------------
+
+def _attr_value(value):
+    """A value HDF5 can hold as an attribute (nested structures as JSON text)."""
+    if isinstance(value, (bool, np.bool_)):
+        return int(value)
+    if isinstance(value, (int, float, np.integer, np.floating, str)):
+        return value
+    if value is None:
+        return "null"
+    return json.dumps(value, default=float)
+
+
+def write_tables_group(root, tables: EosTables) -> None:
+    """The ``/table/*`` groups alone (also used by the hdf5 exporter)."""
+    for group, name, attr, units in _TABLE_DATASETS:
+        write_dataset(root.require_group(group), name, getattr(tables, attr), units)
+    lg = root["table/loading"]
+    for attr, units in _TABLE_SCALARS:
+        lg.attrs[attr] = float(getattr(tables, attr))
+        lg.attrs[f"{attr}_units"] = units
+    lg.attrs["solid_sound_speed"] = tables.solid_sound_speed
+    lg.attrs["solid_sound_speed_units"] = "m/s"
+
+
+def _write_quality(group, quality: dict) -> None:
+    for name, entry in quality.items():
+        value, units = entry if isinstance(entry, tuple) else (entry, "1")
+        write_dataset(group, name, np.float64(value), units)
+
+
+def _material_dict(config) -> dict:
+    """{name: (value, units)} of the config's material section (units from the spec)."""
+    if config is None or not hasattr(config, "material"):
+        return {}
+    out = {}
+    for f in dataclasses.fields(config.material):
+        out[f.name] = (getattr(config.material, f.name), f.metadata.get("unit", ""))
+    return out
+
+
+def write_eos_file(path, *, config, packing, mesh_summary, branches: Branches,
+                   tables: EosTables, quality: dict | None = None) -> Path:
+    """Write the EOS file atomically and return its path.
+
+    config        the resolved :class:`~porous_eos.config.Config` (or its YAML text)
+    packing       :class:`~porous_eos.packing.model.Packing`
+    mesh_summary  an object with ``write_group(group)`` (GrainMesh), or a dict of summary and
+                  quality numbers (nested values are stored as JSON text)
+    branches      :class:`~porous_eos.branches.Branches`
+    tables        :class:`~porous_eos.fit.EosTables` from :func:`porous_eos.fit.fit_branches`
+    quality       extra quality figures {name: value or (value, units)}; merged over
+                  ``tables.quality``
+    """
+    from . import __version__
+    path = Path(path)
+    config_text = config if isinstance(config, str) else config.to_yaml()
+    seed = getattr(getattr(config, "packing", None), "seed", None)
+    if seed is None:
+        seed = getattr(packing, "seed", None)
+    merged = dict(tables.quality)
+    merged.update(quality or {})
+    with atomic_h5(path) as f:
+        f.attrs["format"] = FORMAT
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["package_version"] = __version__
+        f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        f.attrs["seed"] = -1 if seed is None else int(seed)
+        f.attrs["config"] = config_text
+        packing.write_group(f.create_group("packing"))
+        mg = f.create_group("mesh")
+        if hasattr(mesh_summary, "write_group"):
+            mesh_summary.write_group(mg)
+        else:
+            for key, value in dict(mesh_summary or {}).items():
+                mg.attrs[key] = _attr_value(value)
+        mat = f.create_group("material")
+        for key, (value, units) in _material_dict(config).items():
+            mat.attrs[key] = _attr_value(value)
+            mat.attrs[f"{key}_units"] = units
+        branches.write_groups(f)
+        write_tables_group(f, tables)
+        _write_quality(f.create_group("quality"), merged)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------------------------
+
+def check_header(f, path) -> str:
+    """Raise FileFormatError unless ``f`` is a porous-eos file of a supported major version."""
+    fmt = f.attrs.get("format")
+    if isinstance(fmt, bytes):
+        fmt = fmt.decode()
+    if fmt != FORMAT:
+        raise FileFormatError(f"{path}: format is {fmt!r}, not {FORMAT!r} (not an EOS file "
+                              "written by porous-eos build)")
+    version = str(f.attrs.get("format_version", ""))
+    try:
+        major = int(version.split(".")[0])
+    except ValueError:
+        raise FileFormatError(f"{path}: format_version {version!r} is not a version number") \
+            from None
+    if major != SUPPORTED_MAJOR:
+        raise FileFormatError(f"{path}: format_version {version} is not supported; this "
+                              f"porous-eos reads {SUPPORTED_MAJOR}.x")
+    return version
+
+
+def read_tables_group(root, path) -> EosTables:
+    values = {}
+    for group, name, attr, units in _TABLE_DATASETS:
+        g = require_group(root, group, path)
+        if name not in g:
+            raise FileFormatError(f"{path}: /{group} has no {name!r} dataset")
+        values[attr] = np.asarray(g[name][()], dtype=np.float64)
+    lg = root["table/loading"]
+    for attr, _ in _TABLE_SCALARS:
+        if attr not in lg.attrs:
+            raise FileFormatError(f"{path}: /table/loading has no {attr!r} attribute")
+        values[attr] = float(lg.attrs[attr])
+    return EosTables(**values)
+
+
+def _read_quality(group) -> dict:
+    return {name: (float(ds[()]), str(ds.attrs.get("units", "1"))) for name, ds in group.items()}
+
+
+def _read_attrs(group) -> dict:
+    out = {}
+    for key, value in group.attrs.items():
+        if isinstance(value, bytes):
+            value = value.decode()
+        if isinstance(value, np.generic):
+            value = value.item()
+        out[key] = value
+    return out
+
+
+def read_eos_file(path) -> EosFile:
+    """Read and check an EOS file. Any problem (not HDF5, truncated, another format, unknown
+    major version, missing group or dataset) is one :class:`FileFormatError` line."""
+    from .packing.model import Packing
+    path = Path(path)
+    with open_h5(path) as f:
+        try:
+            version = check_header(f, path)
+            for name in REQUIRED_GROUPS:
+                require_group(f, name, path)
+            tables = read_tables_group(f, path)
+            quality = _read_quality(f["quality"])
+            tables.quality = quality
+            material = _read_attrs(f["material"])
+            material = {k: (v, material.get(f"{k}_units", "")) for k, v in material.items()
+                        if not k.endswith("_units")}
+            seed = int(f.attrs.get("seed", -1))
+            return EosFile(
+                path=path, format_version=version,
+                package_version=str(f.attrs.get("package_version", "")),
+                created=str(f.attrs.get("created", "")),
+                seed=None if seed < 0 else seed,
+                config_text=str(f.attrs.get("config", "")),
+                packing=Packing.read_group(f["packing"], str(path)),
+                mesh=_read_attrs(f["mesh"]), material=material,
+                branches=Branches.read_groups(f, str(path)),
+                tables=tables, quality=quality)
+        except FileFormatError:
+            raise
+        except (OSError, KeyError, ValueError, RuntimeError) as exc:
+            # h5py raises these when the file was cut short or a dataset is corrupt
+            raise FileFormatError(f"{path}: cannot be read, truncated or corrupt "
+                                  f"({type(exc).__name__}: {str(exc).splitlines()[0][:120]})") \
+                from None
+
+
+def read_tables(path) -> EosTables:
+    """Only the tables of an EOS file (or of a file the hdf5 exporter wrote)."""
+    path = Path(path)
+    with open_h5(path) as f:
+        fmt = f.attrs.get("format")
+        if isinstance(fmt, bytes):
+            fmt = fmt.decode()
+        try:
+            if fmt == "porous-eos-table":
+                version = str(f.attrs.get("format_version", ""))
+                if not version.startswith(f"{SUPPORTED_MAJOR}."):
+                    raise FileFormatError(f"{path}: format_version {version} is not supported; "
+                                          f"this porous-eos reads {SUPPORTED_MAJOR}.x")
+            else:
+                check_header(f, path)
+            tables = read_tables_group(f, path)
+            if "quality" in f:
+                tables.quality = _read_quality(f["quality"])
+            return tables
+        except FileFormatError:
+            raise
+        except (OSError, KeyError, ValueError, RuntimeError) as exc:
+            raise FileFormatError(f"{path}: cannot be read, truncated or corrupt "
+                                  f"({type(exc).__name__})") from None
