@@ -1,0 +1,17 @@
+"""Stage 3: explicit finite elements of the grains (paper sections 2.2-2.4).
+
+element.py   linear tets: kinematics, the blocked element-pass kernel, mesh helpers
+material.py  hypoelastic (Jaumann, Hughes-Winget) J2 plasticity with linear hardening
+walls.py     rigid planar walls (kinematic constraint), wall programme, nodal update kernel
+solver.py    central-difference time loop, state (checkpoint/resume), stop conditions, energies
+reference.py plain NumPy reference step the kernels are tested against
+contact.py   grain-grain contact (stage 3b), an extra force term of the solver
+"""
+
+from .material import Material
+from .solver import (ENERGY_NAMES, HISTORY_UNITS, FemSolver, FemState, ForceTerm, History,
+                     RunResult, StopWhen, simulate)
+from .walls import WallProgramme
+
+__all__ = ["Material", "FemSolver", "FemState", "ForceTerm", "History", "RunResult", "StopWhen",
+           "WallProgramme", "simulate", "ENERGY_NAMES", "HISTORY_UNITS"]

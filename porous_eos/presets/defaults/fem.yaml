@@ -1,2 +1,9 @@
-# Defaults of the 'fem' section (SI units). Every key of config.py's FemConfig has its default here.
-fem: {}
+# Stage 3a defaults: explicit FEM of the grains (paper sections 2.2-2.4). SI units.
+fem:
+  element: tet4                   # tet4 | tet4_nodal_pressure (Bonet & Burton, ELFORM 13)
+  time_step_safety: 0.9           # -, of the proven stable step l/c (LS-DYNA TSSFAC default)
+  min_time_step_ratio: 0.01       # -, a step below 1 % of the first step stops the run
+  bulk_viscosity_linear: 0.06     # -, Q1 (LS-DYNA default)
+  bulk_viscosity_quadratic: 1.5   # -, Q2 (LS-DYNA default)
+  output_steps: 100               # steps between history rows
+  threads: 0                      # 0 = numba's thread count

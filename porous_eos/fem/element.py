@@ -1,0 +1,526 @@
+"""Linear (4-node, constant-strain) tetrahedra: kinematics, the element pass kernel, mesh helpers.
+
+Conventions used throughout ``porous_eos.fem``:
+
+* nodes ``x`` (n_nodes, 3) m, velocities ``v`` (n_nodes, 3) m/s, C-contiguous float64;
+* ``tets`` (n_tets, 4) int64, positively oriented (det[x1-x0, x2-x0, x3-x0] > 0);
+* stresses are stored *structure of arrays*, ``stress[k, e]`` with k = xx, yy, zz, xy, yz, zx
+  (Cauchy stress, Pa, tension positive), so that the blocked kernel reads them contiguously.
+
+Shape-function gradients of a tet with edges a_k = x_k - x_0 (k = 1..3) are the rows of the inverse
+edge matrix: grad N_1 = (a_2 x a_3)/det, grad N_2 = (a_3 x a_1)/det, grad N_3 = (a_1 x a_2)/det,
+grad N_0 = -(sum), det = a_1 . (a_2 x a_3) = 6 V.
+
+Characteristic length (time step, bulk viscosity): l = 1 / sqrt(sum_a |grad N_a|^2). With a lumped
+mass this is a *proven* bound: for any tet the largest element frequency satisfies
+omega_max <= 2 c / l (c = longitudinal wave speed), so dt = l / c is always stable. The usual
+"smallest altitude" h_min = 1 / max_a |grad N_a| is not: for distorted tets the true critical step
+falls to 0.54 h_min / c (random tets), 0.76 h_min / c for the Kuhn cube tet and 0.82 for the
+regular one. The price of the safe bound is a step 1.3-1.6x smaller than the exact critical one on
+good tets.
+
+Bulk viscosity (LS-DYNA's form, defaults Q1 = 0.06, Q2 = 1.5; fem.bulk_viscosity_*): in
+compression only (tr D < 0), q = rho l (Q2 l (tr D)^2 - Q1 c tr D), added to the pressure in the
+nodal forces (not to the stored stress); its work -q tr D V dt is booked as ``viscous`` energy.
+It widens compressive fronts over a few elements and damps the ringing behind them. With it the
+stable step is l / (Q + sqrt(Q^2 + c^2)), Q = Q1 c + Q2 l |tr D| in compression, 0 otherwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ..meshing.model import GrainMesh
+
+#: numba options of every FEM kernel (see shared/PERFORMANCE.md): the NumPy error model lets LLVM
+#: vectorise divisions; fastmath without 'nnan'/'ninf' so that NaN checks stay meaningful.
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+KERNEL_OPTIONS = dict(cache=True, fastmath=FASTMATH, error_model="numpy")
+
+#: elements gathered per block in the element pass (>= 16 vectorises, 8 only unrolls)
+BLOCK = 32
+
+#: columns of the per-chunk output of :func:`element_pass`
+OUT_INTERNAL_WORK, OUT_PLASTIC_WORK, OUT_VISCOUS_WORK, OUT_MIN_DT, OUT_MIN_VOLUME_RATIO = range(5)
+N_ELEMENT_OUT = 5
+
+
+# --------------------------------------------------------------------------------------------
+# NumPy helpers (set-up, diagnostics, tests)
+# --------------------------------------------------------------------------------------------
+
+def tet_gradients(x: np.ndarray, tets: np.ndarray):
+    """Shape-function gradients (n_tets, 4, 3) 1/m and volumes (n_tets,) m^3 at positions x."""
+    p = x[tets]
+    a1, a2, a3 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+    c1, c2, c3 = np.cross(a2, a3), np.cross(a3, a1), np.cross(a1, a2)
+    det = np.einsum("ij,ij->i", a1, c1)
+    g = np.empty((len(tets), 4, 3))
+    g[:, 1], g[:, 2], g[:, 3] = c1 / det[:, None], c2 / det[:, None], c3 / det[:, None]
+    g[:, 0] = -(g[:, 1] + g[:, 2] + g[:, 3])
+    return g, det / 6.0
+
+
+def tet_volumes(x: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    p = x[tets]
+    return np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]),
+                     p[:, 3] - p[:, 0]) / 6.0
+
+
+def characteristic_length(x: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """l = 1/sqrt(sum_a |grad N_a|^2) per tet (m): dt = l/c is a stable step (module doc)."""
+    g, _ = tet_gradients(x, tets)
+    return 1.0 / np.sqrt(np.einsum("eak,eak->e", g, g))
+
+
+def nodal_volumes(x: np.ndarray, tets: np.ndarray, n_nodes: int) -> np.ndarray:
+    """Lumped nodal volume: a quarter of every adjacent tet (m^3)."""
+    vol = np.zeros(n_nodes)
+    np.add.at(vol, tets.ravel(), np.repeat(tet_volumes(x, tets) / 4.0, 4))
+    return vol
+
+
+def boundary_faces(tets: np.ndarray) -> np.ndarray:
+    """Faces used by exactly one tet, outward by the right-hand rule (n_tris, 3)."""
+    # face opposite node a, ordered so that its normal points away from node a
+    local = np.array([[1, 3, 2], [0, 2, 3], [0, 3, 1], [0, 1, 2]])
+    faces = tets[:, local].reshape(-1, 3)
+    key = np.sort(faces, axis=1)
+    _, index, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
+    return faces[np.sort(index[counts == 1])]
+
+
+def box_tet_mesh(cells, length, jitter: float = 0.0, seed: int = 0) -> GrainMesh:
+    """One body: the box [0, Lx] x [0, Ly] x [0, Lz] cut into cells, each cell into 6 Kuhn tets.
+
+    ``cells`` is an int or (nx, ny, nz), ``length`` a float or (Lx, Ly, Lz) (m). ``jitter`` moves
+    interior nodes randomly by up to that fraction of a cell (irregular tets for patch tests).
+    The Kuhn (Freudenthal) split uses the same main diagonal in every cell, so it is conforming.
+    """
+    nc = np.broadcast_to(np.asarray(cells, dtype=np.int64), (3,))
+    size = np.broadcast_to(np.asarray(length, dtype=np.float64), (3,))
+    axes = [np.linspace(0.0, size[k], nc[k] + 1) for k in range(3)]
+    gx, gy, gz = np.meshgrid(*axes, indexing="ij")
+    nodes = np.column_stack([gx.ravel(), gy.ravel(), gz.ravel()])
+    nid = np.arange(len(nodes)).reshape(nc[0] + 1, nc[1] + 1, nc[2] + 1)
+    i, j, k = np.meshgrid(*[np.arange(n) for n in nc], indexing="ij")
+    i, j, k = i.ravel(), j.ravel(), k.ravel()
+    corner = np.stack([nid[i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)]
+                       for c in range(8)], axis=1)
+    kuhn = np.array([[0, 1, 3, 7], [0, 1, 5, 7], [0, 2, 3, 7],
+                     [0, 2, 6, 7], [0, 4, 5, 7], [0, 4, 6, 7]])
+    tets = corner[:, kuhn].reshape(-1, 4)
+    if jitter > 0.0:
+        rng = np.random.default_rng(seed)
+        h = size / nc
+        inside = np.all((nodes > 1e-12 * size) & (nodes < size * (1 - 1e-12)), axis=1)
+        nodes[inside] += rng.uniform(-jitter, jitter, (inside.sum(), 3)) * h
+    vol = tet_volumes(nodes, tets)
+    flip = vol < 0
+    tets[flip] = tets[flip][:, [0, 2, 1, 3]]
+    surface = boundary_faces(tets)
+    return GrainMesh(
+        nodes=nodes, tets=tets, tet_body=np.zeros(len(tets), np.int32),
+        node_body=np.zeros(len(nodes), np.int32), surface=surface,
+        surface_body=np.zeros(len(surface), np.int32),
+        nodal_volume=nodal_volumes(nodes, tets, len(nodes)),
+        body_sphere=np.zeros(1, np.int32), box_length=float(size.max()))
+
+
+def _morton_codes(points: np.ndarray) -> np.ndarray:
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    q = ((points - lo) / np.maximum(hi - lo, 1e-300) * (2 ** 21 - 1)).astype(np.uint64)
+
+    def spread(v):  # insert two zero bits between the 21 low bits
+        v = v & np.uint64(0x1FFFFF)
+        v = (v | v << np.uint64(32)) & np.uint64(0x1F00000000FFFF)
+        v = (v | v << np.uint64(16)) & np.uint64(0x1F0000FF0000FF)
+        v = (v | v << np.uint64(8)) & np.uint64(0x100F00F00F00F00F)
+        v = (v | v << np.uint64(4)) & np.uint64(0x10C30C30C30C30C3)
+        v = (v | v << np.uint64(2)) & np.uint64(0x1249249249249249)
+        return v
+
+    return spread(q[:, 0]) | spread(q[:, 1]) << np.uint64(1) | spread(q[:, 2]) << np.uint64(2)
+
+
+def renumber_for_locality(mesh: GrainMesh):
+    """The same mesh with nodes and tets in Morton (Z-curve) order, for cache locality.
+
+    Serial element loops ran 200 ns per element on a randomly numbered mesh against 75 ns in
+    Morton order (shared/PERFORMANCE.md). Returns ``(mesh, node_order, tet_order)``: new node i
+    is old node ``node_order[i]``, new tet j is old tet ``tet_order[j]``.
+    """
+    node_order = np.argsort(_morton_codes(mesh.nodes), kind="stable")
+    new_id = np.empty_like(node_order)
+    new_id[node_order] = np.arange(len(node_order))
+    tets = new_id[mesh.tets]
+    centroid = mesh.nodes[mesh.tets].mean(axis=1)
+    tet_order = np.argsort(_morton_codes(centroid), kind="stable")
+    out = GrainMesh(
+        nodes=np.ascontiguousarray(mesh.nodes[node_order]),
+        tets=np.ascontiguousarray(tets[tet_order]),
+        tet_body=mesh.tet_body[tet_order], node_body=mesh.node_body[node_order],
+        surface=new_id[mesh.surface], surface_body=mesh.surface_body,
+        nodal_volume=mesh.nodal_volume[node_order], body_sphere=mesh.body_sphere,
+        box_length=mesh.box_length, quality=dict(mesh.quality))
+    return out, node_order, tet_order
+
+
+def chunk_bounds(n: int, chunks: int) -> np.ndarray:
+    """Split range(n) into ``chunks`` contiguous pieces, block-aligned (chunks+1 bounds)."""
+    blocks = -(-n // BLOCK)
+    per = -(-blocks // max(chunks, 1))
+    return np.minimum(np.arange(chunks + 1, dtype=np.int64) * per * BLOCK, n)
+
+
+# --------------------------------------------------------------------------------------------
+# The element pass (numba)
+# --------------------------------------------------------------------------------------------
+
+# rows of the per-chunk scratch array of the element pass, one row of BLOCK lanes per quantity.
+# One 1-D array indexed row * BLOCK + lane, with a fixed trip count, lets LLVM prove that rows do
+# not overlap, so the element loop vectorises; separate arrays need alias checks the vectoriser
+# gives up on, and min() reductions and log() block it too (hence the reductions after the loop
+# and the rate-form pressure).
+R_X, R_V, R_SIG, R_EP, R_VOL0, R_PN, R_F = 0, 12, 24, 30, 31, 32, 33
+R_DT, R_RATIO, R_MASK = 45, 46, 47
+N_ROWS = 48
+
+
+@njit(**KERNEL_OPTIONS)
+def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, nodal_weight):
+    """The element math of one gathered block (rows R_*): kinematics, stress update, bulk
+    viscosity, stable step, nodal forces. Branch-free over the lanes, so that it vectorises.
+    Returns the block's (stress work, plastic work, viscous work), masked lanes excluded."""
+    M = K + 4.0 * G / 3.0
+    two_g_dt = 2.0 * G * dt_prev
+    k_dt = K * dt_prev
+    w_int = 0.0
+    w_pl = 0.0
+    w_visc = 0.0
+    for lane in range(BLOCK):
+        # ---- mid-step geometry -> velocity gradient L = sum_a v_a (x) grad N_a
+        vx0 = S[(R_V + 0) * BLOCK + lane]
+        vy0 = S[(R_V + 1) * BLOCK + lane]
+        vz0 = S[(R_V + 2) * BLOCK + lane]
+        vx1 = S[(R_V + 3) * BLOCK + lane]
+        vy1 = S[(R_V + 4) * BLOCK + lane]
+        vz1 = S[(R_V + 5) * BLOCK + lane]
+        vx2 = S[(R_V + 6) * BLOCK + lane]
+        vy2 = S[(R_V + 7) * BLOCK + lane]
+        vz2 = S[(R_V + 8) * BLOCK + lane]
+        vx3 = S[(R_V + 9) * BLOCK + lane]
+        vy3 = S[(R_V + 10) * BLOCK + lane]
+        vz3 = S[(R_V + 11) * BLOCK + lane]
+        d1x = vx1 - vx0
+        d1y = vy1 - vy0
+        d1z = vz1 - vz0
+        d2x = vx2 - vx0
+        d2y = vy2 - vy0
+        d2z = vz2 - vz0
+        d3x = vx3 - vx0
+        d3y = vy3 - vy0
+        d3z = vz3 - vz0
+        # current edges b_k = x_k - x_0 at x^n; mid-step edges a_k = b_k - dt/2 d_k
+        b1x = S[(R_X + 3) * BLOCK + lane] - S[(R_X + 0) * BLOCK + lane]
+        b1y = S[(R_X + 4) * BLOCK + lane] - S[(R_X + 1) * BLOCK + lane]
+        b1z = S[(R_X + 5) * BLOCK + lane] - S[(R_X + 2) * BLOCK + lane]
+        b2x = S[(R_X + 6) * BLOCK + lane] - S[(R_X + 0) * BLOCK + lane]
+        b2y = S[(R_X + 7) * BLOCK + lane] - S[(R_X + 1) * BLOCK + lane]
+        b2z = S[(R_X + 8) * BLOCK + lane] - S[(R_X + 2) * BLOCK + lane]
+        b3x = S[(R_X + 9) * BLOCK + lane] - S[(R_X + 0) * BLOCK + lane]
+        b3y = S[(R_X + 10) * BLOCK + lane] - S[(R_X + 1) * BLOCK + lane]
+        b3z = S[(R_X + 11) * BLOCK + lane] - S[(R_X + 2) * BLOCK + lane]
+        a1x = b1x - hd * d1x
+        a1y = b1y - hd * d1y
+        a1z = b1z - hd * d1z
+        a2x = b2x - hd * d2x
+        a2y = b2y - hd * d2y
+        a2z = b2z - hd * d2z
+        a3x = b3x - hd * d3x
+        a3y = b3y - hd * d3y
+        a3z = b3z - hd * d3z
+        c1x = a2y * a3z - a2z * a3y
+        c1y = a2z * a3x - a2x * a3z
+        c1z = a2x * a3y - a2y * a3x
+        c2x = a3y * a1z - a3z * a1y
+        c2y = a3z * a1x - a3x * a1z
+        c2z = a3x * a1y - a3y * a1x
+        c3x = a1y * a2z - a1z * a2y
+        c3y = a1z * a2x - a1x * a2z
+        c3z = a1x * a2y - a1y * a2x
+        det_m = a1x * c1x + a1y * c1y + a1z * c1z
+        inv_m = 1.0 / det_m
+        lxx = (d1x * c1x + d2x * c2x + d3x * c3x) * inv_m
+        lxy = (d1x * c1y + d2x * c2y + d3x * c3y) * inv_m
+        lxz = (d1x * c1z + d2x * c2z + d3x * c3z) * inv_m
+        lyx = (d1y * c1x + d2y * c2x + d3y * c3x) * inv_m
+        lyy = (d1y * c1y + d2y * c2y + d3y * c3y) * inv_m
+        lyz = (d1y * c1z + d2y * c2z + d3y * c3z) * inv_m
+        lzx = (d1z * c1x + d2z * c2x + d3z * c3x) * inv_m
+        lzy = (d1z * c1y + d2z * c2y + d3z * c3y) * inv_m
+        lzz = (d1z * c1z + d2z * c2z + d3z * c3z) * inv_m
+        vol_mid = det_m / 6.0
+        # ---- current geometry x^n -> gradients for the force, volume, length
+        e1x = b2y * b3z - b2z * b3y
+        e1y = b2z * b3x - b2x * b3z
+        e1z = b2x * b3y - b2y * b3x
+        e2x = b3y * b1z - b3z * b1y
+        e2y = b3z * b1x - b3x * b1z
+        e2z = b3x * b1y - b3y * b1x
+        e3x = b1y * b2z - b1z * b2y
+        e3y = b1z * b2x - b1x * b2z
+        e3z = b1x * b2y - b1y * b2x
+        det_n = b1x * e1x + b1y * e1y + b1z * e1z
+        vol = det_n / 6.0
+        inv_n = 1.0 / det_n
+        g1x = e1x * inv_n
+        g1y = e1y * inv_n
+        g1z = e1z * inv_n
+        g2x = e2x * inv_n
+        g2y = e2y * inv_n
+        g2z = e2z * inv_n
+        g3x = e3x * inv_n
+        g3y = e3y * inv_n
+        g3z = e3z * inv_n
+        g0x = -(g1x + g2x + g3x)
+        g0y = -(g1y + g2y + g3y)
+        g0z = -(g1z + g2z + g3z)
+        grad_sq = (g0x * g0x + g0y * g0y + g0z * g0z + g1x * g1x + g1y * g1y
+                   + g1z * g1z + g2x * g2x + g2y * g2y + g2z * g2z + g3x * g3x
+                   + g3y * g3y + g3z * g3z)
+        length = 1.0 / np.sqrt(grad_sq)
+        ratio = vol / S[R_VOL0 * BLOCK + lane]
+        # ---- Hughes-Winget rotation of the old stress: R = I + f (What + What^2),
+        # What the skew matrix of t = dt/2 * axial(W), f = 2 / (1 + |t|^2)
+        dxx = lxx
+        dyy = lyy
+        dzz = lzz
+        dxy = 0.5 * (lxy + lyx)
+        dyz = 0.5 * (lyz + lzy)
+        dzx = 0.5 * (lzx + lxz)
+        tx = 0.5 * hd * (lzy - lyz)
+        ty = 0.5 * hd * (lxz - lzx)
+        tz = 0.5 * hd * (lyx - lxy)
+        sxx = S[(R_SIG + 0) * BLOCK + lane]
+        syy = S[(R_SIG + 1) * BLOCK + lane]
+        szz = S[(R_SIG + 2) * BLOCK + lane]
+        sxy = S[(R_SIG + 3) * BLOCK + lane]
+        syz = S[(R_SIG + 4) * BLOCK + lane]
+        szx = S[(R_SIG + 5) * BLOCK + lane]
+        tt = tx * tx + ty * ty + tz * tz
+        f = 2.0 / (1.0 + tt)
+        rxx = 1.0 + f * (tx * tx - tt)
+        ryy = 1.0 + f * (ty * ty - tt)
+        rzz = 1.0 + f * (tz * tz - tt)
+        rxy = f * (-tz + tx * ty)
+        ryx = f * (tz + tx * ty)
+        rxz = f * (ty + tx * tz)
+        rzx = f * (-ty + tx * tz)
+        ryz = f * (-tx + ty * tz)
+        rzy = f * (tx + ty * tz)
+        txx = rxx * sxx + rxy * sxy + rxz * szx
+        txy = rxx * sxy + rxy * syy + rxz * syz
+        txz = rxx * szx + rxy * syz + rxz * szz
+        tyx = ryx * sxx + ryy * sxy + ryz * szx
+        tyy = ryx * sxy + ryy * syy + ryz * syz
+        tyz = ryx * szx + ryy * syz + ryz * szz
+        tzx = rzx * sxx + rzy * sxy + rzz * szx
+        tzy = rzx * sxy + rzy * syy + rzz * syz
+        tzz = rzx * szx + rzy * syz + rzz * szz
+        oxx = txx * rxx + txy * rxy + txz * rxz
+        oyy = tyx * ryx + tyy * ryy + tyz * ryz
+        ozz = tzx * rzx + tzy * rzy + tzz * rzz
+        oxy = txx * ryx + txy * ryy + txz * ryz
+        oyz = tyx * rzx + tyy * rzy + tyz * rzz
+        ozx = tzx * rxx + tzy * rxy + tzz * rxz
+        # ---- pressure (rate form, or nodal-averaged) and deviator trial + return map
+        tr_d = dxx + dyy + dzz
+        mean_rot = (oxx + oyy + ozz) / 3.0
+        p_rate = -mean_rot - k_dt * tr_d
+        pressure = p_rate + nodal_weight * (S[R_PN * BLOCK + lane] - p_rate)
+        third_tr = tr_d / 3.0
+        qxx = oxx - mean_rot + two_g_dt * (dxx - third_tr)
+        qyy = oyy - mean_rot + two_g_dt * (dyy - third_tr)
+        qzz = ozz - mean_rot + two_g_dt * (dzz - third_tr)
+        qxy = oxy + two_g_dt * dxy
+        qyz = oyz + two_g_dt * dyz
+        qzx = ozx + two_g_dt * dzx
+        j2x2 = (qxx * qxx + qyy * qyy + qzz * qzz
+                + 2.0 * (qxy * qxy + qyz * qyz + qzx * qzx))
+        q_trial = np.sqrt(1.5 * j2x2)
+        ep_old = S[R_EP * BLOCK + lane]
+        flow = yield_stress + hardening * ep_old
+        dep = max(q_trial - flow, 0.0) / (3.0 * G + hardening)
+        scale = 1.0 - 3.0 * G * dep / max(q_trial, 1e-300)
+        nxx = scale * qxx - pressure
+        nyy = scale * qyy - pressure
+        nzz = scale * qzz - pressure
+        nxy = scale * qxy
+        nyz = scale * qyz
+        nzx = scale * qzx
+        S[(R_SIG + 0) * BLOCK + lane] = nxx
+        S[(R_SIG + 1) * BLOCK + lane] = nyy
+        S[(R_SIG + 2) * BLOCK + lane] = nzz
+        S[(R_SIG + 3) * BLOCK + lane] = nxy
+        S[(R_SIG + 4) * BLOCK + lane] = nyz
+        S[(R_SIG + 5) * BLOCK + lane] = nzx
+        S[R_EP * BLOCK + lane] = ep_old + dep
+        # ---- energies over the step n-1 -> n (mid-step stress power), masked
+        mask = S[R_MASK * BLOCK + lane]
+        power = ((oxx + nxx) * dxx + (oyy + nyy) * dyy + (ozz + nzz) * dzz
+                 + 2.0 * ((oxy + nxy) * dxy + (oyz + nyz) * dyz + (ozx + nzx) * dzx))
+        w_int += mask * 0.5 * power * vol_mid * dt_prev
+        w_pl += mask * vol_mid * dep * (flow + 0.5 * hardening * dep)
+        # ---- bulk viscosity (compression only) and the stable step
+        rho_cur = rho / ratio
+        c_wave = np.sqrt(M / rho_cur)
+        compress = min(tr_d, 0.0)
+        q_visc = rho_cur * length * (q2 * length * compress * compress
+                                     - q1 * c_wave * compress)
+        w_visc -= mask * q_visc * tr_d * vol_mid * dt_prev
+        # the viscosity's share of the step, in compression only (as q itself)
+        q_speed = (q1 * c_wave - q2 * length * compress) * (compress < 0.0)
+        S[R_DT * BLOCK + lane] = length / (q_speed + np.sqrt(q_speed * q_speed
+                                                             + c_wave * c_wave))
+        S[R_RATIO * BLOCK + lane] = ratio
+        # ---- internal force at x^n: f_a = -V (sigma - q I) grad N_a
+        fxx = -vol * (nxx - q_visc)
+        fyy = -vol * (nyy - q_visc)
+        fzz = -vol * (nzz - q_visc)
+        fxy = -vol * nxy
+        fyz = -vol * nyz
+        fzx = -vol * nzx
+        S[(R_F + 0) * BLOCK + lane] = fxx * g0x + fxy * g0y + fzx * g0z
+        S[(R_F + 1) * BLOCK + lane] = fxy * g0x + fyy * g0y + fyz * g0z
+        S[(R_F + 2) * BLOCK + lane] = fzx * g0x + fyz * g0y + fzz * g0z
+        S[(R_F + 3) * BLOCK + lane] = fxx * g1x + fxy * g1y + fzx * g1z
+        S[(R_F + 4) * BLOCK + lane] = fxy * g1x + fyy * g1y + fyz * g1z
+        S[(R_F + 5) * BLOCK + lane] = fzx * g1x + fyz * g1y + fzz * g1z
+        S[(R_F + 6) * BLOCK + lane] = fxx * g2x + fxy * g2y + fzx * g2z
+        S[(R_F + 7) * BLOCK + lane] = fxy * g2x + fyy * g2y + fyz * g2z
+        S[(R_F + 8) * BLOCK + lane] = fzx * g2x + fyz * g2y + fzz * g2z
+        S[(R_F + 9) * BLOCK + lane] = fxx * g3x + fxy * g3y + fzx * g3z
+        S[(R_F + 10) * BLOCK + lane] = fxy * g3x + fyy * g3y + fyz * g3z
+        S[(R_F + 11) * BLOCK + lane] = fzx * g3x + fyz * g3y + fzz * g3z
+    return w_int, w_pl, w_visc
+
+
+@njit(parallel=True, **KERNEL_OPTIONS)
+def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev,
+                 K, G, rho, yield_stress, hardening, q1, q2, force_buf, bounds, out):
+    """One element pass of the explicit step at time n, with x = x^n and v = v^(n-1/2).
+
+    For every tet: velocity gradient on the mid-step geometry x^(n-1/2) = x^n - dt/2 v (a rigid
+    rotation then gives an exactly skew gradient, see material.py), stress update
+    sigma^(n-1) -> sigma^n (material.py), bulk viscosity q, internal force
+    -V (sigma - q I) grad N_a at x^n scattered into this chunk's buffer ``force_buf[c]``, and the
+    stable time step l / (Q + sqrt(Q^2 + c^2)) (LS-DYNA's formula with bulk viscosity).
+
+    ``nodal_weight`` 0.0: element pressure (rate form, p' = -K tr D); 1.0: the mean of the 4
+    nodal pressures ``p_nodal`` (nodal-averaged pressure tet). ``bounds`` splits the tets into
+    chunks, one per thread and force buffer; ``out[c]`` receives the chunk's sums (OUT_*). The
+    split is fixed, so results do not depend on scheduling: a rerun is bit-identical.
+    """
+    n_chunks = len(bounds) - 1
+    hd = 0.5 * dt_prev
+    for c in prange(n_chunks):
+        fb = force_buf[c]
+        S = np.zeros(N_ROWS * BLOCK)
+        S[R_MASK * BLOCK:(R_MASK + 1) * BLOCK] = 1.0
+        w_int = 0.0
+        w_pl = 0.0
+        w_visc = 0.0
+        min_dt = np.inf
+        min_ratio = np.inf
+        for b0 in range(bounds[c], bounds[c + 1], BLOCK):
+            nb = min(BLOCK, bounds[c + 1] - b0)
+            # gather (indirect loads). Lanes past the end of the chunk (its last block only)
+            # repeat the block's first tet and are masked out of the sums and the scatter.
+            if nb < BLOCK:
+                for lane in range(nb, BLOCK):
+                    S[R_MASK * BLOCK + lane] = 0.0
+            for lane in range(BLOCK):
+                e = b0 + lane if lane < nb else b0
+                n0, n1, n2, n3 = tets[e, 0], tets[e, 1], tets[e, 2], tets[e, 3]
+                for k in range(3):
+                    S[(R_X + k) * BLOCK + lane] = x[n0, k]
+                    S[(R_X + 3 + k) * BLOCK + lane] = x[n1, k]
+                    S[(R_X + 6 + k) * BLOCK + lane] = x[n2, k]
+                    S[(R_X + 9 + k) * BLOCK + lane] = x[n3, k]
+                    S[(R_V + k) * BLOCK + lane] = v[n0, k]
+                    S[(R_V + 3 + k) * BLOCK + lane] = v[n1, k]
+                    S[(R_V + 6 + k) * BLOCK + lane] = v[n2, k]
+                    S[(R_V + 9 + k) * BLOCK + lane] = v[n3, k]
+                for k in range(6):
+                    S[(R_SIG + k) * BLOCK + lane] = stress[k, e]
+                S[R_EP * BLOCK + lane] = eps_p[e]
+                S[R_VOL0 * BLOCK + lane] = vol0[e]
+            if nodal_weight != 0.0:
+                for lane in range(BLOCK):
+                    e = b0 + lane if lane < nb else b0
+                    S[R_PN * BLOCK + lane] = 0.25 * (p_nodal[tets[e, 0]] + p_nodal[tets[e, 1]]
+                                                     + p_nodal[tets[e, 2]] + p_nodal[tets[e, 3]])
+            # branch-free element math over the block (vectorised, see element_block)
+            dw_int, dw_pl, dw_visc = element_block(S, hd, dt_prev, K, G, rho, yield_stress,
+                                                   hardening, q1, q2, nodal_weight)
+            w_int += dw_int
+            w_pl += dw_pl
+            w_visc += dw_visc
+            # store the state, reduce min dt / volume ratio, scatter-add the forces into this
+            # chunk's buffer (no other thread writes it)
+            for lane in range(nb):
+                e = b0 + lane
+                for k in range(6):
+                    stress[k, e] = S[(R_SIG + k) * BLOCK + lane]
+                eps_p[e] = S[R_EP * BLOCK + lane]
+                min_dt = min(min_dt, S[R_DT * BLOCK + lane])
+                min_ratio = min(min_ratio, S[R_RATIO * BLOCK + lane])
+                n0, n1, n2, n3 = tets[e, 0], tets[e, 1], tets[e, 2], tets[e, 3]
+                for k in range(3):
+                    fb[n0, k] += S[(R_F + k) * BLOCK + lane]
+                    fb[n1, k] += S[(R_F + 3 + k) * BLOCK + lane]
+                    fb[n2, k] += S[(R_F + 6 + k) * BLOCK + lane]
+                    fb[n3, k] += S[(R_F + 9 + k) * BLOCK + lane]
+        out[c, OUT_INTERNAL_WORK] = w_int
+        out[c, OUT_PLASTIC_WORK] = w_pl
+        out[c, OUT_VISCOUS_WORK] = w_visc
+        out[c, OUT_MIN_DT] = min_dt
+        out[c, OUT_MIN_VOLUME_RATIO] = min_ratio
+
+
+@njit(parallel=True, **KERNEL_OPTIONS)
+def volume_pass(x, tets, vol_buf, bounds):
+    """Scatter a quarter of each current tet volume to its nodes (nodal-averaged pressure)."""
+    for c in prange(len(bounds) - 1):
+        vb = vol_buf[c]
+        for e in range(bounds[c], bounds[c + 1]):
+            n0, n1, n2, n3 = tets[e, 0], tets[e, 1], tets[e, 2], tets[e, 3]
+            ax = x[n1, 0] - x[n0, 0]
+            ay = x[n1, 1] - x[n0, 1]
+            az = x[n1, 2] - x[n0, 2]
+            bx = x[n2, 0] - x[n0, 0]
+            by = x[n2, 1] - x[n0, 1]
+            bz = x[n2, 2] - x[n0, 2]
+            cx = x[n3, 0] - x[n0, 0]
+            cy = x[n3, 1] - x[n0, 1]
+            cz = x[n3, 2] - x[n0, 2]
+            quarter = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz)
+                       + az * (bx * cy - by * cx)) / 24.0
+            vb[n0] += quarter
+            vb[n1] += quarter
+            vb[n2] += quarter
+            vb[n3] += quarter
+
+
+@njit(parallel=True, **KERNEL_OPTIONS)
+def nodal_pressure(vol_buf, nodal_vol0, K, p_nodal):
+    """p_node = K ln(V0_node / V_node) from the per-chunk volume buffers, which it zeroes."""
+    n_chunks = vol_buf.shape[0]
+    for i in prange(len(nodal_vol0)):
+        total = 0.0
+        for c in range(n_chunks):
+            total += vol_buf[c, i]
+            vol_buf[c, i] = 0.0
+        p_nodal[i] = K * np.log(nodal_vol0[i] / total)

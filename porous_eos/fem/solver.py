@@ -1,0 +1,464 @@
+"""Explicit time integration of the grains: state, step, stop conditions, histories, energies.
+
+One step, from time n to n+1 (central differences, lumped mass, updated Lagrangian):
+
+1. (nodal-averaged pressure tet only) nodal volumes -> nodal pressures;
+2. element pass at x^n with v^(n-1/2): stress update over the last step, bulk viscosity, internal
+   forces, stable step of every element (element.element_pass);
+3. extra force terms (grain-grain contact) add into ``f_extra`` from x^n, v^(n-1/2);
+4. the new step dt^(n+1/2) = safety * min element step; failure checks (NaN, inverted element,
+   collapsing step) raise :class:`SimulationError` with the history so far kept;
+5. walls advance with the programme's velocities at t^(n+1/2);
+6. nodal update v^(n+1/2), x^(n+1) with the wall constraints (walls.nodal_update).
+
+Energy bookkeeping (J): ``internal`` = stress work (elastic + plastic), ``plastic`` = plastic
+dissipation, ``elastic`` = internal - plastic (recoverable), ``viscous`` = bulk-viscosity work,
+``wall_work`` = work of the rigid walls (force x wall velocity), ``contact`` = energy taken up by
+the extra force terms (minus their work on the nodes), ``kinetic`` at n+1/2. The balance
+``wall_work + initial_kinetic = kinetic + internal + viscous + contact`` holds to discretisation
+error; its relative residual is ``balance_error`` in every history row.
+
+Extra force terms (how grain-grain contact plugs in)
+----------------------------------------------------
+Any object with ``add_forces(x, v, f, dt, time)`` in ``FemSolver(force_terms=[...])``: it reads
+x^n and v^(n-1/2) (read-only), *adds* its nodal forces (N) into ``f`` (n_nodes, 3, zeroed by the
+solver each step) and returns nothing; ``dt`` is the previous step dt^(n-1/2) (0 on the first
+step). The solver measures the work these forces do on the nodes (sum f . v_mid dt) itself, so the
+energy balance closes without the term reporting anything. A term with internal state (pair lists,
+a search counter) that must survive a checkpoint provides ``state_arrays() -> dict`` and
+``restore_state(dict)``; the solver stores them in ``FemState.terms``.
+
+Checkpoint / resume
+-------------------
+``FemState`` holds everything that the next step reads (positions, velocities, stresses, plastic
+strains, wall positions and velocities, time, step, last dt, energies, term state) as plain
+arrays: ``state.to_arrays()`` / ``FemState.from_arrays()`` round trip exactly, and a solver
+restored from them continues bit for bit (same mesh, programme and number of chunks).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Protocol
+
+import numba
+import numpy as np
+
+from ..errors import SimulationError
+from . import element as el
+from . import walls as wl
+from .material import Material
+
+ENERGY_NAMES = ("kinetic", "internal", "plastic", "viscous", "wall_work", "contact",
+                "initial_kinetic")
+ELEMENT_TYPES = ("tet4", "tet4_nodal_pressure")
+#: below this many tets the kernels run on one thread by default (fem.threads = 0)
+PARALLEL_MIN_TETS = 20000
+
+
+class ForceTerm(Protocol):
+    """An extra nodal force contribution (e.g. grain-grain contact); see the module doc."""
+
+    def add_forces(self, x: np.ndarray, v: np.ndarray, f: np.ndarray, dt: float,
+                   time: float) -> None: ...
+
+
+# --------------------------------------------------------------------------------------------
+# State and history
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class FemState:
+    """Everything the next step reads. SI units; ``stress`` is (6, n_tets), Pa (module element).
+
+    ``dt`` is the last step dt^(n-1/2) (0 before the first step), ``dt_reference`` the first
+    step's size (the collapse check compares with it), ``energy`` the accumulators named by
+    ``ENERGY_NAMES``, ``wall_velocity`` the wall velocities of the last step.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    stress: np.ndarray
+    eps_p: np.ndarray
+    wall_lo: np.ndarray
+    wall_hi: np.ndarray
+    wall_velocity: np.ndarray
+    wall_force: np.ndarray
+    energy: np.ndarray
+    time: float = 0.0
+    step: int = 0
+    dt: float = 0.0
+    dt_reference: float = 0.0
+    terms: dict = field(default_factory=dict)
+
+    SCALARS = ("time", "step", "dt", "dt_reference")
+
+    def copy(self) -> "FemState":
+        out = dataclasses.replace(self)
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                setattr(out, f.name, value.copy())
+        out.terms = {k: {n: np.array(a, copy=True) for n, a in d.items()}
+                     for k, d in self.terms.items()}
+        return out
+
+    def to_arrays(self) -> dict:
+        """Flat dict name -> array (scalars as 0-d arrays), e.g. for an HDF5 checkpoint."""
+        out = {}
+        for f in dataclasses.fields(self):
+            if f.name == "terms":
+                for term, arrays in self.terms.items():
+                    for name, a in arrays.items():
+                        out[f"terms/{term}/{name}"] = np.array(a, copy=True)
+            else:
+                out[f.name] = np.array(getattr(self, f.name), copy=True)
+        return out
+
+    @classmethod
+    def from_arrays(cls, arrays: dict) -> "FemState":
+        kwargs, terms = {}, {}
+        for key, a in arrays.items():
+            if key.startswith("terms/"):
+                _, term, name = key.split("/", 2)
+                terms.setdefault(term, {})[name] = np.array(a, copy=True)
+            elif key in cls.SCALARS:
+                kwargs[key] = int(a) if key == "step" else float(a)
+            else:
+                kwargs[key] = np.array(a, dtype=np.float64, copy=True)
+        return cls(terms=terms, **kwargs)
+
+
+HISTORY_UNITS = {
+    "time": "s", "step": "-", "dt": "s", "density": "kg/m^3", "pressure": "Pa",
+    "axis_stress": "Pa", "wall_force": "N", "wall_area": "m^2", "box_size": "m",
+    "kinetic": "J", "internal": "J", "elastic": "J", "plastic": "J", "viscous": "J",
+    "wall_work": "J", "contact": "J", "balance_error": "-",
+}
+
+
+class History:
+    """Rows recorded every ``fem.output_steps`` steps (and at every stop); arrays on demand.
+
+    ``arrays()`` -> dict: time, step, dt, density, pressure, axis_stress (n, 3),
+    wall_force (n, 6), wall_area (n, 3), box_size (n, 3), the energies and balance_error;
+    ``HISTORY_UNITS`` gives their units.
+    """
+
+    def __init__(self, rows: Optional[dict] = None):
+        self._rows = {k: list(v) for k, v in (rows or {}).items()}
+
+    def append(self, row: dict):
+        for key, value in row.items():
+            self._rows.setdefault(key, []).append(np.array(value, dtype=np.float64))
+
+    def __len__(self):
+        return len(self._rows.get("time", ()))
+
+    def arrays(self) -> dict:
+        return {k: np.array(v) for k, v in self._rows.items()}
+
+    def __getitem__(self, key):
+        return np.array(self._rows[key])
+
+    def copy(self) -> "History":
+        return History({k: [np.array(x) for x in v] for k, v in self._rows.items()})
+
+
+@dataclass
+class StopWhen:
+    """Stop conditions of :meth:`FemSolver.run`; any one that is met stops the run.
+
+    ``steps`` this many steps in this call; ``end_time`` (s); ``density_at_least`` (kg/m^3,
+    loading to rho_max); ``pressure_at_most`` (Pa, unloading to P <= 0); ``predicate(solver)``
+    any callable, checked after every step.
+    """
+
+    steps: Optional[int] = None
+    end_time: Optional[float] = None
+    density_at_least: Optional[float] = None
+    pressure_at_most: Optional[float] = None
+    predicate: Optional[Callable] = None
+
+
+@dataclass
+class RunResult:
+    reason: str      # the condition that stopped the run: steps, end_time, density, pressure,
+    #                  predicate
+    steps: int       # steps done in this call
+
+
+# --------------------------------------------------------------------------------------------
+# The solver
+# --------------------------------------------------------------------------------------------
+
+class FemSolver:
+    """Explicit FEM of grain bodies compressed by rigid walls.
+
+    ``mesh`` a GrainMesh, or any object with ``nodes`` (n, 3) m and ``tets`` (m, 4) (and
+    optionally ``tet_body``), e.g. ``types.SimpleNamespace(nodes=..., tets=...)`` for plain
+    arrays; renumber it first with ``element.renumber_for_locality`` for speed;
+    ``material`` a Material or MaterialConfig;
+    ``programme`` a WallProgramme; ``fem`` the FemConfig (config section ``fem``). Initial wall
+    positions default to the mesh bounding box (give ``wall_lo``/``wall_hi``, e.g. 0 and L
+    for the RVE). ``chunks`` splits the work into that many per-thread pieces (default
+    fem.threads; 0 = numba's thread count on meshes of >= PARALLEL_MIN_TETS tets, else 1).
+    ``force_terms``: extra nodal forces (module doc), e.g. grain-grain contact.
+    """
+
+    def __init__(self, mesh, material, programme: wl.WallProgramme, fem, *,
+                 force_terms=(), state: Optional[FemState] = None, chunks: Optional[int] = None,
+                 wall_lo=None, wall_hi=None, initial_velocity=None):
+        if fem.element not in ELEMENT_TYPES:
+            raise ValueError(f"fem.element {fem.element!r} not in {ELEMENT_TYPES}")
+        self.mesh = mesh
+        self.material = material if isinstance(material, Material) \
+            else Material.from_config(material)
+        self.programme = programme
+        self.fem = fem
+        self.force_terms = list(force_terms)
+        self.tets = np.ascontiguousarray(mesh.tets, dtype=np.int64)
+        self.tet_body = np.asarray(getattr(mesh, "tet_body", np.zeros(len(self.tets), np.int32)))
+        x0 = np.ascontiguousarray(mesh.nodes, dtype=np.float64)
+        self.vol0 = el.tet_volumes(x0, self.tets)
+        if np.any(self.vol0 <= 0):
+            e = int(np.argmin(self.vol0))
+            raise SimulationError(f"mesh: element {e} (body {int(self.tet_body[e])}) has volume "
+                                  f"{self.vol0[e]:.3g} m^3; tets must be positively oriented")
+        self.nodal_vol0 = el.nodal_volumes(x0, self.tets, len(x0))
+        self.mass = self.material.density * self.nodal_vol0
+        self.grain_mass = float(self.mass.sum())
+        # one chunk per thread; on small meshes the cost of waking threads (about 0.5 ms a step
+        # on a loaded 2-core machine) exceeds the work, so they run on one thread
+        n_chunks = chunks or fem.threads or \
+            (numba.get_num_threads() if len(self.tets) >= PARALLEL_MIN_TETS else 1)
+        self.n_chunks = int(n_chunks)
+        self.n_threads = max(1, min(self.n_chunks, numba.config.NUMBA_NUM_THREADS))
+        self.tet_bounds = el.chunk_bounds(len(self.tets), self.n_chunks)
+        self.node_bounds = el.chunk_bounds(len(x0), self.n_chunks)
+        self.force_buf = np.zeros((self.n_chunks, len(x0), 3))
+        self.f_extra = np.zeros((len(x0), 3))
+        self.element_out = np.zeros((self.n_chunks, el.N_ELEMENT_OUT))
+        self.nodal_out = np.zeros((self.n_chunks, wl.N_NODAL_OUT))
+        self.nodal_weight = 1.0 if fem.element == "tet4_nodal_pressure" else 0.0
+        self.p_nodal = np.zeros(len(x0))
+        self.vol_buf = np.zeros((self.n_chunks, len(x0))) if self.nodal_weight else None
+        self.history = History()
+        if state is None:
+            lo = np.asarray(wall_lo if wall_lo is not None else x0.min(axis=0), dtype=float)
+            hi = np.asarray(wall_hi if wall_hi is not None else x0.max(axis=0), dtype=float)
+            v = np.zeros_like(x0) if initial_velocity is None \
+                else np.array(initial_velocity, dtype=np.float64).reshape(x0.shape)
+            energy = np.zeros(len(ENERGY_NAMES))
+            energy[ENERGY_NAMES.index("initial_kinetic")] = 0.5 * np.sum(self.mass[:, None] * v**2)
+            energy[ENERGY_NAMES.index("kinetic")] = energy[-1]
+            state = FemState(x=x0.copy(), v=v, stress=np.zeros((6, len(self.tets))),
+                             eps_p=np.zeros(len(self.tets)), wall_lo=lo.copy(),
+                             wall_hi=hi.copy(), wall_velocity=programme.velocity(0.0),
+                             wall_force=np.zeros(wl.N_WALLS), energy=energy)
+        self.state = state
+        for term in self.force_terms:
+            name = getattr(term, "name", type(term).__name__)
+            if name in state.terms and hasattr(term, "restore_state"):
+                term.restore_state(state.terms[name])
+
+    # ---- measured quantities ------------------------------------------------------------
+
+    def solid_time_step(self) -> float:
+        """The solid's proven stable step min(l / c) at the current positions, without bulk
+        viscosity or safety factor (s); contact stiffness caps are sized against it."""
+        rho = self.material.density * self.vol0 / el.tet_volumes(self.state.x, self.tets)
+        c = np.sqrt(self.material.constrained_modulus / rho)
+        return float(np.min(el.characteristic_length(self.state.x, self.tets) / c))
+
+    def box_volume(self) -> float:
+        return float(np.prod(self.state.wall_hi - self.state.wall_lo))
+
+    def density(self) -> float:
+        """Grain mass over the current box volume (kg/m^3)."""
+        return self.grain_mass / self.box_volume()
+
+    def axis_stress(self) -> np.ndarray:
+        s = self.state
+        return wl.axis_stresses(s.wall_force, s.wall_lo, s.wall_hi, self.programme.active)
+
+    def pressure(self) -> float:
+        """Mean of the three compressive wall stresses F_k / A_k (Pa)."""
+        return float(self.axis_stress().mean())
+
+    def energies(self) -> dict:
+        e = dict(zip(ENERGY_NAMES, self.state.energy.tolist()))
+        e["elastic"] = e["internal"] - e["plastic"]
+        residual = (e["wall_work"] + e["initial_kinetic"] - e["kinetic"] - e["internal"]
+                    - e["viscous"] - e["contact"])
+        scale = max(abs(e["wall_work"]), abs(e["internal"]), e["kinetic"], e["initial_kinetic"],
+                    abs(e["contact"]), 1e-300)
+        e["balance_error"] = abs(residual) / scale
+        return e
+
+    def record(self):
+        s = self.state
+        row = dict(time=s.time, step=s.step, dt=s.dt, density=self.density(),
+                   pressure=self.pressure(), axis_stress=self.axis_stress(),
+                   wall_force=s.wall_force, wall_area=wl.wall_areas(s.wall_lo, s.wall_hi),
+                   box_size=s.wall_hi - s.wall_lo)
+        e = self.energies()
+        row.update({k: e[k] for k in ("kinetic", "internal", "elastic", "plastic", "viscous",
+                                      "wall_work", "contact", "balance_error")})
+        self.history.append(row)
+
+    # ---- one step ----------------------------------------------------------------------
+
+    def step(self):
+        """One time step n -> n+1 (module doc), on ``n_threads`` numba threads."""
+        previous = numba.get_num_threads()
+        numba.set_num_threads(self.n_threads)
+        try:
+            self._step()
+        finally:
+            numba.set_num_threads(previous)
+
+    def _step(self):
+        s, mat, fem = self.state, self.material, self.fem
+        if self.nodal_weight:
+            el.volume_pass(s.x, self.tets, self.vol_buf, self.tet_bounds)
+            el.nodal_pressure(self.vol_buf, self.nodal_vol0, mat.bulk_modulus, self.p_nodal)
+        el.element_pass(s.x, s.v, self.tets, self.vol0, s.stress, s.eps_p, self.p_nodal,
+                        self.nodal_weight, s.dt, mat.bulk_modulus, mat.shear_modulus,
+                        mat.density, mat.yield_stress, mat.hardening,
+                        fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic,
+                        self.force_buf, self.tet_bounds, self.element_out)
+        use_extra = bool(self.force_terms)
+        if use_extra:
+            self.f_extra.fill(0.0)
+            for term in self.force_terms:
+                term.add_forces(s.x, s.v, self.f_extra, s.dt, s.time)
+        eo = self.element_out
+        work = eo[:, :3].sum(axis=0)
+        dt_next = fem.time_step_safety * float(eo[:, el.OUT_MIN_DT].min())
+        self._check(work, float(eo[:, el.OUT_MIN_VOLUME_RATIO].min()), dt_next)
+        if s.dt_reference == 0.0:
+            s.dt_reference = dt_next
+        u = self.programme.velocity(s.time + 0.5 * dt_next)
+        s.wall_lo += dt_next * u[0::2]
+        s.wall_hi += dt_next * u[1::2]
+        wall_on = np.array(self.programme.active, dtype=np.float64)
+        wl.nodal_update(s.x, s.v, self.mass, self.force_buf, self.f_extra, use_extra, s.dt,
+                        dt_next, s.wall_lo, s.wall_hi, wall_on, self.node_bounds, self.nodal_out)
+        no = self.nodal_out.sum(axis=0)
+        dt_node = 0.5 * (s.dt + dt_next)
+        forces = no[:wl.N_WALLS] * wall_on
+        u_mid = 0.5 * (s.wall_velocity + u)
+        sign = np.array([1.0, -1.0] * 3)   # low wall pushes along +e_k, high wall along -e_k
+        E = s.energy
+        E[0] = no[wl.OUT_KINETIC]
+        E[1] += work[0]
+        E[2] += work[1]
+        E[3] += work[2]
+        E[4] += dt_node * float(np.sum(sign * forces * u_mid))
+        E[5] -= no[wl.OUT_EXTRA_WORK]
+        if not np.isfinite(E[0]):
+            self._fail("a node velocity became NaN or infinite", self._bad_element())
+        s.wall_force = forces
+        s.wall_velocity = u
+        s.dt = dt_next
+        s.time += dt_next
+        s.step += 1
+
+    # ---- failures ------------------------------------------------------------------------
+
+    def _bad_element(self) -> int:
+        s = self.state
+        bad = ~np.all(np.isfinite(s.stress), axis=0)
+        if bad.any():
+            return int(np.argmax(bad))
+        bad_node = ~np.all(np.isfinite(s.x) & np.isfinite(s.v), axis=1)
+        if bad_node.any():
+            return int(np.nonzero(np.any(bad_node[self.tets], axis=1))[0][0])
+        return -1
+
+    def _fail(self, what: str, element: int, advice: str = ""):
+        s = self.state
+        where = f"element {element} (body {int(self.tet_body[element])})" if element >= 0 \
+            else "the mesh"
+        advice = advice or ("lower the wall speed, or fem.time_step_safety, or check the mesh of "
+                            "that body")
+        self.record()
+        err = SimulationError(f"simulation stopped at step {s.step}, t = {s.time:.6g} s: "
+                              f"{where}: {what}; {advice}")
+        err.history = self.history
+        raise err
+
+    def _check(self, work, min_ratio, dt_next):
+        s = self.state
+        if min_ratio <= 0.0:      # first: an inverted tet also makes its wave speed NaN
+            ratio = el.tet_volumes(s.x, self.tets) / self.vol0
+            e = int(np.argmin(ratio))
+            self._fail(f"inverted (volume ratio V/V0 = {ratio[e]:.3g})", e)
+        if not (np.all(np.isfinite(work)) and np.isfinite(dt_next) and np.isfinite(min_ratio)):
+            self._fail("stress or geometry became NaN or infinite", self._bad_element())
+        if s.dt_reference > 0.0 and dt_next < self.fem.min_time_step_ratio * s.dt_reference:
+            length = el.characteristic_length(s.x, self.tets)
+            e = int(np.argmin(length))
+            self._fail(f"time step collapsed to {dt_next:.3g} s (< fem.min_time_step_ratio = "
+                       f"{self.fem.min_time_step_ratio:g} of the first step "
+                       f"{s.dt_reference:.3g} s); smallest element length {length[e]:.3g} m", e,
+                       "lower the wall speed, or refine/repair the mesh of that body")
+
+    # ---- running -------------------------------------------------------------------------
+
+    def run(self, stop: StopWhen) -> RunResult:
+        """Step until a condition of ``stop`` holds; can be called again to continue.
+
+        A history row is recorded every ``fem.output_steps`` steps and when the run stops.
+        """
+        if all(getattr(stop, f.name) is None for f in dataclasses.fields(stop)):
+            raise ValueError("StopWhen needs at least one condition")
+        if len(self.history) == 0:
+            self.record()
+        done = 0
+        out_every = self.fem.output_steps
+        while True:
+            reason = self._stop_reason(stop, done)
+            if reason:
+                if self.history["step"][-1] != self.state.step:
+                    self.record()
+                self._save_terms()
+                return RunResult(reason, done)
+            self.step()
+            done += 1
+            if self.state.step % out_every == 0:
+                self.record()
+
+    def _stop_reason(self, stop: StopWhen, done: int) -> str:
+        if stop.steps is not None and done >= stop.steps:
+            return "steps"
+        if stop.end_time is not None and self.state.time >= stop.end_time:
+            return "end_time"
+        if stop.density_at_least is not None and self.density() >= stop.density_at_least:
+            return "density"
+        if stop.pressure_at_most is not None and done > 0 \
+                and self.pressure() <= stop.pressure_at_most:
+            return "pressure"
+        if stop.predicate is not None and stop.predicate(self):
+            return "predicate"
+        return ""
+
+    def _save_terms(self):
+        for term in self.force_terms:
+            if hasattr(term, "state_arrays"):
+                name = getattr(term, "name", type(term).__name__)
+                self.state.terms[name] = term.state_arrays()
+
+    def checkpoint(self) -> dict:
+        """The state as plain arrays (exact), with the term states saved."""
+        self._save_terms()
+        return self.state.to_arrays()
+
+
+def simulate(mesh, material, programme, fem, stop: StopWhen, **kwargs):
+    """Run a fresh solver to ``stop``; returns (solver, history arrays)."""
+    solver = FemSolver(mesh, material, programme, fem, **kwargs)
+    solver.run(stop)
+    return solver, solver.history.arrays()

@@ -1,0 +1,167 @@
+"""Rigid planar walls (the six faces of the box) and the nodal update that enforces them.
+
+Walls are numbered ``w = 2 k + side``: axis k = 0, 1, 2 (x, y, z), side 0 the wall at the low
+end (normal +e_k into the box), side 1 the wall at the high end (normal -e_k). A wall moves only
+along its own axis; its velocity is signed along +e_k (a high wall compressing the box has a
+negative velocity).
+
+Contact is a *kinematic constraint* (as LS-DYNA's RIGIDWALL_PLANAR): after the central-difference
+predictor, a node that would end beyond a wall is put back on it, its normal velocity becoming the
+wall's; frictionless (tangential motion free), released as soon as the predictor moves the node
+away. There is no penetration, hence no penalty stiffness to choose and no limit on the stable step:
+the box measured by the wall positions is exactly the box the grains fill. The normal force of a
+wall is the momentum it gives the nodes per unit time, m * penetration / (dt_half * dt_node),
+summed over its nodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .element import KERNEL_OPTIONS
+
+N_WALLS = 6
+#: columns of the per-chunk output of :func:`nodal_update`: 6 wall forces, kinetic energy, work
+#: of the extra force terms (contact)
+OUT_KINETIC = N_WALLS
+OUT_EXTRA_WORK = N_WALLS + 1
+N_NODAL_OUT = N_WALLS + 2
+
+
+@dataclass(frozen=True)
+class WallProgramme:
+    """Wall velocities (m/s, signed along +e_k) against time (s), piecewise linear in time and
+    constant beyond the last time. ``velocities`` is (n_times, 6), walls in the order x_lo, x_hi,
+    y_lo, y_hi, z_lo, z_hi. ``active`` (6 bools) switches walls off (a free face)."""
+
+    times: np.ndarray
+    velocities: np.ndarray
+    active: tuple = (True,) * N_WALLS
+
+    def __post_init__(self):
+        times = np.atleast_1d(np.asarray(self.times, dtype=np.float64))
+        vel = np.asarray(self.velocities, dtype=np.float64).reshape(len(times), N_WALLS)
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("wall programme times must increase")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "velocities", vel)
+        object.__setattr__(self, "active", tuple(bool(a) for a in self.active))
+
+    def velocity(self, t: float) -> np.ndarray:
+        """The six wall velocities at time t (m/s)."""
+        times = self.times
+        if t <= times[0]:
+            return self.velocities[0].copy()
+        if t >= times[-1]:
+            return self.velocities[-1].copy()
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        w = (t - times[i]) / (times[i + 1] - times[i])
+        return (1.0 - w) * self.velocities[i] + w * self.velocities[i + 1]
+
+    @classmethod
+    def triaxial(cls, speed: float, ramp_time: float = 0.0, axes=(0, 1, 2), active=None):
+        """The paper's set-up: walls at x_k = 0 fixed, walls at x_k = L moving inward at ``speed``
+        (m/s, > 0 compresses) on each of ``axes``; ``ramp_time`` (s) ramps the speed up linearly
+        from 0 (avoids a shock at the start)."""
+        v = np.zeros(N_WALLS)
+        for k in axes:
+            v[2 * k + 1] = -speed
+        if ramp_time > 0.0:
+            return cls(np.array([0.0, ramp_time]), np.vstack([np.zeros(N_WALLS), v]),
+                       active if active is not None else (True,) * N_WALLS)
+        return cls(np.array([0.0]), v[None, :], active if active is not None else (True,) * 6)
+
+    @classmethod
+    def uniaxial(cls, speed: float, axis: int = 0, ramp_time: float = 0.0, active=None):
+        """One wall (the high wall of ``axis``) moving inward; the other five fixed."""
+        return cls.triaxial(speed, ramp_time, axes=(axis,), active=active)
+
+
+def wall_areas(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Current area of the walls normal to x, y, z (m^2): the box cross-sections."""
+    size = hi - lo
+    return np.array([size[1] * size[2], size[2] * size[0], size[0] * size[1]])
+
+
+def axis_stresses(forces: np.ndarray, lo: np.ndarray, hi: np.ndarray, active) -> np.ndarray:
+    """Compressive normal stress on each axis (Pa): mean force of that axis's active walls over
+    the current wall area. 0 where both walls of an axis are off."""
+    areas = wall_areas(lo, hi)
+    out = np.zeros(3)
+    for k in range(3):
+        on = [w for w in (2 * k, 2 * k + 1) if active[w]]
+        if on:
+            out[k] = np.mean([forces[w] for w in on]) / areas[k]
+    return out
+
+
+@njit(parallel=True, **KERNEL_OPTIONS)
+def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wall_lo, wall_hi,
+                 wall_on, bounds, out):
+    """Central-difference update of the nodes from time n to n+1, with the wall constraints.
+
+    f = sum of the per-chunk element force buffers (zeroed here for the next step) + f_extra
+    (the extra force terms, e.g. contact, when ``use_extra``); v^(n+1/2) = v^(n-1/2) + dt_n f/m
+    with dt_n = (dt_prev + dt_next)/2; x^(n+1) = x^n + dt_next v^(n+1/2); then each coordinate is
+    put back inside [wall_lo, wall_hi] (the wall positions at n+1) where the wall is on.
+    ``out[c]``: the chunk's wall forces on the grains (6, N, each >= 0, pushing into the box),
+    kinetic energy at n+1/2 and the work of f_extra over the step.
+    """
+    n_chunks = len(bounds) - 1
+    n_buf = force_buf.shape[0]
+    dt_node = 0.5 * (dt_prev + dt_next)
+    inv_dt_next = 1.0 / dt_next
+    force_scale = 1.0 / (dt_next * dt_node)
+    for c in prange(n_chunks):
+        f_lo0 = 0.0
+        f_lo1 = 0.0
+        f_lo2 = 0.0
+        f_hi0 = 0.0
+        f_hi1 = 0.0
+        f_hi2 = 0.0
+        kinetic = 0.0
+        extra_work = 0.0
+        for i in range(bounds[c], bounds[c + 1]):
+            m = mass[i]
+            inv_m = 1.0 / m
+            for k in range(3):
+                f = 0.0
+                for b in range(n_buf):
+                    f += force_buf[b, i, k]
+                    force_buf[b, i, k] = 0.0
+                fe = 0.0
+                if use_extra:
+                    fe = f_extra[i, k]
+                f += fe
+                v_old = v[i, k]
+                v_new = v_old + dt_node * f * inv_m
+                x_new = x[i, k] + dt_next * v_new
+                pen_lo = max(wall_lo[k] - x_new, 0.0) * wall_on[2 * k]
+                pen_hi = max(x_new - wall_hi[k], 0.0) * wall_on[2 * k + 1]
+                shift = pen_lo - pen_hi
+                x_new += shift
+                v_new += shift * inv_dt_next
+                if k == 0:
+                    f_lo0 += m * pen_lo
+                    f_hi0 += m * pen_hi
+                elif k == 1:
+                    f_lo1 += m * pen_lo
+                    f_hi1 += m * pen_hi
+                else:
+                    f_lo2 += m * pen_lo
+                    f_hi2 += m * pen_hi
+                kinetic += 0.5 * m * v_new * v_new
+                extra_work += fe * 0.5 * (v_old + v_new) * dt_node
+                x[i, k] = x_new
+                v[i, k] = v_new
+        out[c, 0] = f_lo0 * force_scale
+        out[c, 1] = f_hi0 * force_scale
+        out[c, 2] = f_lo1 * force_scale
+        out[c, 3] = f_hi1 * force_scale
+        out[c, 4] = f_lo2 * force_scale
+        out[c, 5] = f_hi2 * force_scale
+        out[c, OUT_KINETIC] = kinetic
+        out[c, OUT_EXTRA_WORK] = extra_work
