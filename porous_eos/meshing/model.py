@@ -2,9 +2,34 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..errors import FileFormatError
+from ..io import write_dataset
+
+#: Units of the quality report entries (``GrainMesh.quality``), as written to files.
+QUALITY_UNITS = {
+    "elements": "1", "nodes": "1", "bodies": "1", "spheres": "1", "surface_triangles": "1",
+    "elements_per_box": "1", "element_size": "m",
+    "exact_volume": "m^3", "mesh_volume": "m^3", "total_volume_error": "1",
+    "packing_solid_volume": "m^3", "solid_volume_error": "1",
+    "body_volume_error": "1", "worst_body_volume_error": "1",
+    "worst_radius_ratio": "1", "min_dihedral_angle": "deg", "max_dihedral_angle": "deg",
+    "smallest_element_height": "m", "elements_across_smallest_grain": "1",
+    "fallback_bodies": "1",
+    "dropped_slivers": "1", "dropped_sliver_volume": "m^3", "dropped_sliver_fraction": "1",
+    "trimmed_pieces": "1", "trimmed_volume": "m^3", "trimmed_fraction": "1",
+}
+
+#: (name, units) of the array datasets of the ``/mesh`` group.
+_ARRAYS = (("nodes", "m"), ("tets", "1"), ("tet_body", "1"), ("node_body", "1"),
+           ("surface", "1"), ("surface_body", "1"), ("nodal_volume", "m^3"),
+           ("body_sphere", "1"), ("body_shift", "1"), ("body_exact_volume", "m^3"))
+
+MESH_FORMAT_VERSION = "1.0"
 
 
 @dataclass
@@ -23,7 +48,14 @@ class GrainMesh:
     nodal_volume   (n_nodes,) float64, m^3, lumped (a quarter of each adjacent tet)
     body_sphere    (n_bodies,) int32, packing sphere of each body
     box_length     m
-    quality        dict of the quality report (see meshing)
+    quality        dict of the quality report (keys and units: ``QUALITY_UNITS``)
+    body_shift     (n_bodies, 3) int8, periodic image of the sphere the body cuts: its centre
+                   is centers[body_sphere] + body_shift * box_length
+    body_exact_volume  (n_bodies,) float64, m^3, exact volume of sphere image ∩ cube (∩ the
+                   deepened cut of a near-tangent face, see meshing.geometry)
+
+    Numbering: tets sorted by the Morton (Z-order) code of their centroid; nodes in order of
+    first use by the sorted tets; surface triangles sorted by the Morton code of their centroid.
     """
 
     nodes: np.ndarray
@@ -36,6 +68,14 @@ class GrainMesh:
     body_sphere: np.ndarray
     box_length: float
     quality: dict = field(default_factory=dict)
+    body_shift: np.ndarray | None = None
+    body_exact_volume: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.body_shift is None:
+            self.body_shift = np.zeros((len(self.body_sphere), 3), dtype=np.int8)
+        if self.body_exact_volume is None:
+            self.body_exact_volume = np.full(len(self.body_sphere), np.nan)
 
     @property
     def n_nodes(self) -> int:
@@ -57,3 +97,49 @@ class GrainMesh:
     @property
     def volume(self) -> float:
         return float(self.tet_volumes().sum())
+
+    # ---- HDF5 ---------------------------------------------------------------------------
+    def write_group(self, group) -> None:
+        """Write into an open HDF5 group (the ``/mesh`` group of any porous-eos file).
+
+        Datasets ``nodes`` (m), ``tets``/``surface`` (0-based node indices), ``tet_body``,
+        ``node_body``, ``surface_body``, ``nodal_volume`` (m^3), ``body_sphere``, ``body_shift``
+        (box lengths), ``body_exact_volume`` (m^3); attributes ``box_length`` (m),
+        ``element_type`` and ``numbering``; subgroup ``quality``: one dataset per report entry,
+        each with its ``units``.
+        """
+        for name, units in _ARRAYS:
+            write_dataset(group, name, getattr(self, name), units)
+        group.attrs["box_length"] = self.box_length
+        group.attrs["box_length_units"] = "m"
+        group.attrs["element_type"] = "tetra4"
+        group.attrs["numbering"] = "tets by centroid Morton code; nodes by first use"
+        group.attrs["format_version"] = MESH_FORMAT_VERSION
+        quality = group.require_group("quality")
+        for key, value in self.quality.items():
+            if key in QUALITY_UNITS:
+                write_dataset(quality, key, value, QUALITY_UNITS[key])
+            else:  # free-form entries (e.g. the mesh settings) as JSON text
+                quality.attrs[key] = json.dumps(value)
+
+    @classmethod
+    def read_group(cls, group, origin: str = "file") -> "GrainMesh":
+        for name, _ in _ARRAYS:
+            if name not in group:
+                raise FileFormatError(f"{origin}: /mesh has no {name!r} dataset")
+        if "box_length" not in group.attrs:
+            raise FileFormatError(f"{origin}: /mesh has no 'box_length' attribute")
+        major = str(group.attrs.get("format_version", "1.0")).split(".")[0]
+        if major != MESH_FORMAT_VERSION.split(".")[0]:
+            raise FileFormatError(f"{origin}: /mesh format_version {group.attrs['format_version']}"
+                                  f" is not supported (this version reads {MESH_FORMAT_VERSION})")
+        quality = {}
+        if "quality" in group:
+            q = group["quality"]
+            for key in q:
+                value = q[key][()]
+                quality[key] = value.item() if np.ndim(value) == 0 else value
+            for key, value in q.attrs.items():
+                quality[key] = json.loads(value)
+        arrays = {name: group[name][()] for name, _ in _ARRAYS}
+        return cls(box_length=float(group.attrs["box_length"]), quality=quality, **arrays)

@@ -2,6 +2,8 @@
 mesh:
   elements_per_box: 40     # h = L/40, the paper's ratio
   sliver_fraction: 0.25    # drop pieces thinner than 0.25 h
+  surface_size_factor: 0.8 # sphere surfaces at 0.8 h: faceting volume deficit < 1% for the
+                           # paper's 80 grains at n = 40 (1.0 = uniform h: about 1.4%)
   min_elements_across: 3.0
   processes: 2
   cache: true
