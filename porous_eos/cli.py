@@ -112,9 +112,198 @@ def pack_cmd(preset, config_file, seed, grains, grading, d50, target_fraction, f
 
 # --- mesh command ---------------------------------------------------------------------------
 
+@cli.command("mesh")
+@config_options
+@click.argument("packing_file", type=click.Path(dir_okay=False))
+@click.option("--out", type=click.Path(dir_okay=False), required=True,
+              help="Output mesh: .vtu or .xdmf (ParaView), .h5 (the /mesh group).")
+@click.option("--elements-per-box", type=int, default=None,
+              help="Box length over element size, n = L/h (mesh.elements_per_box).")
+@click.option("--processes", type=int, default=None,
+              help="Worker processes meshing grains in parallel (mesh.processes).")
+@click.option("--progress/--no-progress", default=True, show_default=True)
+def mesh_cmd(preset, config_file, seed, packing_file, out, elements_per_box, processes,
+             progress):
+    """Stage 2: each grain of PACKING_FILE (an HDF5 file with /packing) a tet body -> OUT."""
+    from .meshing import mesh_packing, quality_summary, write_mesh
+    from .meshing.export import check_suffix
+    from .packing.model import Packing
+
+    cfg = resolve(preset, config_file, {"packing": {"seed": seed}, "mesh": {
+        "elements_per_box": elements_per_box, "processes": processes}})
+    check_suffix(out)
+    t0 = time.perf_counter()
+    packing = Packing.load(packing_file)
+    mesh = mesh_packing(packing, cfg.mesh, progress=progress)
+    write_mesh(mesh, out)
+    click.echo(f"{quality_summary(mesh.quality)}; {time.perf_counter() - t0:.1f} s -> {out}")
+
+
 # --- simulate command -----------------------------------------------------------------------
 
+def _float_list(text):
+    """'1800,2000, 2400' -> [1800.0, 2000.0, 2400.0] (None when the option is not given)."""
+    if text is None:
+        return None
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UserError(f"--rho-max: {text!r} must be comma-separated densities in kg/m^3") \
+            from None
+
+
+def simulation_options(f):
+    f = click.option("--rho-max", default=None,
+                     help="Peak densities to unload from, kg/m^3, comma-separated.")(f)
+    f = click.option("--mode", type=click.Choice(["triaxial", "uniaxial"]), default=None,
+                     help="Wall programme (simulation.mode).")(f)
+    f = click.option("--strain-rate", type=float, default=None,
+                     help="Loading strain rate in 1/s (simulation.strain_rate).")(f)
+    f = click.option("--resume", is_flag=True,
+                     help="Continue an interrupted run from its work folder.")(f)
+    return f
+
+
+def _simulation_overrides(mode, strain_rate, rho_max):
+    return {"mode": mode, "strain_rate": strain_rate, "rho_max": _float_list(rho_max)}
+
+
+@cli.command("simulate")
+@click.argument("packing_file", type=click.Path(dir_okay=False))
+@config_options
+@simulation_options
+@click.option("--elements-per-box", type=int, default=None, help="Mesh size h = L/N.")
+@click.option("--snapshots", default=None, help="Densities (kg/m^3) of VTU snapshots.")
+@click.option("--out", type=click.Path(dir_okay=False), required=True,
+              help="Output .h5 with /loading and /unloading/<k>.")
+@click.option("--progress/--no-progress", default=True, show_default=True)
+def simulate_cmd(packing_file, preset, config_file, seed, resume, strain_rate, mode, rho_max,
+                 elements_per_box, snapshots, out, progress):
+    """Stage 3: mesh PACKING_FILE and run loading + unloadings -> OUT (branches)."""
+    from pathlib import Path
+
+    from .meshing import mesh_packing
+    from .packing.model import Packing
+    from .simulate import run_protocol
+
+    cfg = resolve(preset, config_file, {
+        "packing": {"seed": seed}, "mesh": {"elements_per_box": elements_per_box},
+        "simulation": dict(_simulation_overrides(mode, strain_rate, rho_max),
+                           snapshots=_float_list(snapshots))})
+    out = Path(out)
+    packing = Packing.load(packing_file)
+    mesh = mesh_packing(packing, cfg.mesh, progress=progress)
+    t0 = time.perf_counter()
+    branches = run_protocol(mesh, cfg, out.with_name(out.name + ".work"), resume=resume,
+                            progress=progress, snapshot_dir=out.parent, log=click.echo)
+    branches.save(out)
+    click.echo(f"loading: {len(branches.loading)} rows to {branches.loading.density[-1]:.1f} "
+               f"kg/m^3, {len(branches.unloading)} unloadings, energy-balance error "
+               f"{branches.loading.energy_balance_error():.2%}, "
+               f"{time.perf_counter() - t0:.1f} s -> {out}")
+
+
+@cli.command("build")
+@config_options
+@simulation_options
+@click.option("--grains", type=int, default=None, help="Number of grains (packing.grains).")
+@click.option("--elements-per-box", type=int, default=None, help="Mesh size h = L/N.")
+@click.option("--keep-work", is_flag=True, help="Keep the work folder (checkpoints) at the end.")
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="EOS file (.h5).")
+@click.option("--progress/--no-progress", default=True, show_default=True)
+def build_cmd(preset, config_file, seed, resume, strain_rate, mode, rho_max, grains,
+              elements_per_box, keep_work, out, progress):
+    """pack -> mesh -> simulate -> fit: one EOS file OUT, ready for `porous-eos export`."""
+    from .pipeline import build
+
+    cfg = resolve(preset, config_file, {
+        "packing": {"seed": seed, "grains": grains},
+        "mesh": {"elements_per_box": elements_per_box},
+        "simulation": _simulation_overrides(mode, strain_rate, rho_max)})
+    result = build(cfg, out, resume=resume, progress=progress, keep_work=keep_work,
+                   log=click.echo)
+    s = result.summary
+    click.echo(
+        f"initial density {s['initial_density_kg_m3']:.1f} kg/m^3 (porosity {s['porosity']:.4f}); "
+        f"pressure at full closure ({cfg.material.density:g} kg/m^3) "
+        f"{s['pressure_at_full_closure_Pa'] / 1e6:.1f} MPa; energy-balance error "
+        f"{s['energy_balance_error']:.2%}; wall time {s['wall_time_s']:.1f} s -> {result.path}")
+    for name, value in s["fit_errors"].items():
+        shown = value[0] if isinstance(value, tuple) else value
+        click.echo(f"  fit {name}: {shown:.4g}")
+
+
 # --- build / export / plot commands ---------------------------------------------------------
+
+
+@cli.command("export")
+@click.argument("eos_file", required=False, type=click.Path(dir_okay=False))
+@click.option("--format", "fmt", default=None, help="Output format (see --list).")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Output file (default: EOS_FILE with the format's suffix).")
+@click.option("--units", default=None, help="Unit system (default: the format's first).")
+@click.option("--list", "list_formats", is_flag=True, help="List the formats and exit.")
+def export_cmd(eos_file, fmt, out, units, list_formats):
+    """Stage 5: EOS file -> hydrocode input (AUTODYN, LS-DYNA, CSV, HDF5)."""
+    from pathlib import Path
+
+    import exporters
+
+    from .table import read_eos_file
+
+    if list_formats:
+        for name, exp in sorted(exporters.available().items()):
+            click.echo(f"{name:10s} {exp.description}; units: {', '.join(exp.unit_systems)}")
+        for name, why in sorted(exporters.broken().items()):
+            click.echo(f"{name:10s} (not usable) {why}")
+        return
+    if eos_file is None or fmt is None:
+        raise UserError("export: give EOS_FILE and --format NAME (or --list)")
+    exporter = exporters.get_exporter(fmt)
+    eos = read_eos_file(eos_file)
+    target = Path(out) if out else Path(eos_file).with_suffix(exporter.suffix)
+    path = exporters.export(eos.tables, fmt, target, units,
+                            {"source": Path(eos_file).name, "created": eos.created})
+    used = units or exporter.unit_systems[0]
+    click.echo(f"{fmt} ({used}): {len(eos.tables.loading_knot_density)} compaction points, "
+               f"{len(eos.tables.c_knot_density)} sound-speed points -> {path}")
+
+
+@cli.command("plot")
+@click.argument("eos_file", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="figs",
+              show_default=True, help="Folder for the PNG files.")
+def plot_cmd(eos_file, out_dir):
+    """Figures of an EOS file: loading/unloading (Fig. 7), c(rho_max) (Fig. 8), energies."""
+    from .plots import plot_eos_file
+
+    for path in plot_eos_file(eos_file, out_dir):
+        click.echo(str(path))
+
+
+@cli.command("validate")
+@click.argument("eos_file", type=click.Path(dir_okay=False))
+@click.option("--against", type=click.Choice(["sjobo"]), default="sjobo", show_default=True,
+              help="Measured soil data to compare with.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="report",
+              show_default=True, help="Folder for the PNGs and metrics.json.")
+def validate_cmd(eos_file, against, out_dir):
+    """Compare an EOS file with SJOBO sand: loading (Fig. 5), c (Fig. 8), unloading (Fig. 7)."""
+    from pathlib import Path
+
+    from validation.sjobo import model_from_eos_file, write_report
+
+    metrics = write_report(model_from_eos_file(eos_file), Path(out_dir))
+    rms = metrics["loading_rms_rel_error"]
+    c_err = [v for v in metrics["sound_speed_rel_error"].values() if v is not None]
+    click.echo(f"{against}: loading RMS relative error {_pct(rms)} over "
+               f"{metrics['loading_rms_range_kg_m3'][0]:g}-{metrics['loading_rms_range_kg_m3'][1]:g}"
+               f" kg/m^3 (density relative to solid); sound speed relative errors "
+               f"{', '.join(_pct(v) for v in c_err) or 'none in the model range'} -> {out_dir}")
+
+
+def _pct(value):
+    return "n/a (outside the model range)" if value is None else f"{value:+.1%}"
 
 
 def main(argv=None):

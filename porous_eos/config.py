@@ -44,8 +44,12 @@ def spec(doc: str, unit: str = "", *, min=None, max=None, min_exclusive=False,
 @dataclass(frozen=True)
 class GradingConfig:
     kind: str = spec("grain-size distribution", choices=("equal", "lognormal", "sieve"))
-    d50: float = spec("median grain diameter (sets the box size)", "m", min=0.0, min_exclusive=True)
-    sigma_g: float = spec("geometric standard deviation of the diameter (lognormal)", "-", min=1.0)
+    d50: float = spec(
+        "D50 by mass: the diameter of equal grains, the mass median of a lognormal grading "
+        "(ignored by a sieve grading, whose curve has its own D50); sets the box size", "m",
+        min=0.0, min_exclusive=True)
+    sigma_g: float = spec("geometric standard deviation of the diameter (lognormal)", "-",
+                          min=1.0)
     sieve_diameters: list[float] = spec("sieve opening sizes, ascending (sieve)", "m")
     sieve_passing: list[float] = spec("mass fraction passing each sieve, ascending, 0..1 (sieve)", "-")
 
@@ -55,7 +59,9 @@ class InsertionConfig:
     min_diameter_ratio: float = spec(
         "size criterion: an inserted sphere is kept if its diameter >= this times the largest",
         "-", min=0.0, max=1.0, min_exclusive=True)
-    max_attempts: int = spec("random points tried before the space counts as full", min=1)
+    max_attempts: int = spec(
+        "failed insertion attempts in a row (point inside a grain, or grain below the size "
+        "criterion) before the space counts as full", min=1)
 
 
 @dataclass(frozen=True)
@@ -70,7 +76,8 @@ class PackingConfig:
         "Lubachevsky-Stillinger growth rate: d<d>/dt over the thermal speed (slower = denser)",
         "-", min=0.0, max=1.0, min_exclusive=True)
     jam_pressure: float = spec(
-        "reduced pressure p = PV/(NkT) at which the ensemble counts as jammed", "-", min=10.0)
+        "reduced pressure p = PV/(NkT), from the collision virial over a window of 5 "
+        "collisions per grain, at which the ensemble counts as jammed", "-", min=10.0)
     max_events_per_grain: int = spec("event budget per grain before the run is abandoned", min=100)
     hardcore_fraction: float = spec(
         "packing fraction of the Matern hard-core start", "-", min=0.0, max=0.3,
@@ -82,8 +89,12 @@ class PackingConfig:
 class MeshConfig:
     elements_per_box: int = spec("box length over target element size h = L/n", min=4, max=400)
     sliver_fraction: float = spec(
-        "pieces of a grain thinner than this times h are dropped (volume reported)", "-",
-        min=0.0, max=2.0)
+        "pieces of a grain thinner than this times h are dropped, and cuts nearer than this "
+        "to tangent are deepened to it (volumes reported)", "-", min=0.0, max=2.0)
+    surface_size_factor: float = spec(
+        "element size on the spherical grain surfaces over h (below 1 reduces the faceting "
+        "volume deficit, about 0.35 (size/r)^2, at the price of more and smaller elements)",
+        "-", min=0.1, max=1.0)
     min_elements_across: float = spec(
         "the smallest grain must be at least this many elements across", "-", min=1.0)
     processes: int = spec("worker processes meshing grains in parallel", min=1, max=256)
@@ -105,21 +116,105 @@ class MaterialConfig:
 @dataclass(frozen=True)
 class FemConfig:
     """Stage 3a: explicit FEM of the grains (element, time step, bulk viscosity, walls)."""
+    element: str = spec(
+        "tet4: constant-strain tet, element pressure; tet4_nodal_pressure: nodal-averaged "
+        "pressure (Bonet & Burton 1998, LS-DYNA ELFORM 13), against volumetric locking",
+        choices=("tet4", "tet4_nodal_pressure"))
+    time_step_safety: float = spec(
+        "time step = this times the stable step l/c of the smallest element (LS-DYNA TSSFAC)",
+        "-", min=0.0, max=1.0, min_exclusive=True)
+    min_time_step_ratio: float = spec(
+        "stop with an error when the step falls below this fraction of the first step", "-",
+        min=0.0, max=1.0, min_exclusive=True)
+    bulk_viscosity_linear: float = spec(
+        "linear bulk viscosity coefficient Q1 (LS-DYNA default 0.06)", "-", min=0.0)
+    bulk_viscosity_quadratic: float = spec(
+        "quadratic bulk viscosity coefficient Q2 (LS-DYNA default 1.5)", "-", min=0.0)
+    output_steps: int = spec("steps between two history records", min=1)
+    threads: int = spec("work chunks (= threads) of the FEM kernels; 0 = numba's thread count",
+                        min=0, max=1024)
 
 
 @dataclass(frozen=True)
 class ContactConfig:
-    """Stage 3b: grain-grain penalty contact."""
+    """Stage 3b: grain-grain penalty contact (porous_eos/fem/contact.py)."""
+    penalty_scale: float = spec(
+        "LS-DYNA SLSFAC: segment stiffness k = penalty_scale * K * A^2 / V (A face area, "
+        "V volume of the tet that owns the face)", "-", min=0.0, min_exclusive=True, max=10.0)
+    max_omega_dt: float = spec(
+        "stiffness cap: each contact spring keeps omega * dt_solid <= this (omega = "
+        "sqrt(k (1/m_node + 1/m_face)), dt_solid = min l/c); stable with the springs while "
+        "fem.time_step_safety <= 1/sqrt(1 + this^2/4) (0.928 for 0.8)",
+        "-", min=0.0, min_exclusive=True, max=2.0)
+    friction: float = spec("Coulomb friction coefficient (static = dynamic); 0 = frictionless",
+                           "-", min=0.0, max=2.0)
+    friction_velocity: float = spec(
+        "regularisation of Coulomb friction: F_t = -mu F_n v_t / sqrt(|v_t|^2 + v_eps^2)", "m/s",
+        min=0.0, min_exclusive=True)
+    penetration_limit: float = spec(
+        "deepest penetration that still counts as contact, times the surface element size h "
+        "(a node deeper than this is released, as LS-DYNA does)", "-", min=0.0,
+        min_exclusive=True, max=2.0)
+    search_margin: float = spec(
+        "broad-phase margin times h: candidate lists are rebuilt when a surface node has moved "
+        "more than half of it since the last build", "-", min=0.0, min_exclusive=True, max=5.0)
 
 
 @dataclass(frozen=True)
 class SimulationConfig:
     """Stage 3c: the compression protocol (loading, checkpoints, unloading from each rho_max)."""
 
+    mode: str = spec("triaxial: the three walls at x_i = L move; uniaxial: only the x wall",
+                     choices=("triaxial", "uniaxial"))
+    strain_rate: float = spec("loading strain rate of each moving wall, v = rate x L", "1/s",
+                              min=0.0, min_exclusive=True)
+    ramp_strain: float = spec("strain over which the wall speed ramps up from 0 (no start shock)",
+                              "-", min=0.0, max=0.1)
+    target_density: float = spec("loading stops at this bulk density", "kg/m^3", min=0.0,
+                                 min_exclusive=True)
+    rho_max: list[float] = spec("peak densities to unload from; empty = unloadings spread evenly "
+                                "from the initial to the target density", "kg/m^3")
+    unloadings: int = spec("number of peak densities when rho_max is empty", min=0, max=64)
+    unloading_rate_factor: float = spec(
+        "unloading strain rate over the loading one (slower unloading = less inertia in c)", "-",
+        min=0.0, max=10.0, min_exclusive=True)
+    unloading_end_pressure: float = spec("an unloading run stops when the pressure falls to this",
+                                         "Pa")
+    checkpoint_seconds: float = spec("wall-clock seconds between checkpoints of the loading run",
+                                     "s", min=1.0)
+    snapshots: list[float] = spec("bulk densities at which a VTU snapshot is written", "kg/m^3")
+
 
 @dataclass(frozen=True)
 class FitConfig:
-    """Stage 4: branches -> EOS tables."""
+    """Stage 4: branches -> EOS tables (porous_eos.fit)."""
+    loading_bins: int = spec(
+        "the loading history is averaged into this many equal density bins before the "
+        "monotone (isotonic + PCHIP) fit", min=10, max=100000)
+    sound_speed_drop_fraction: float = spec(
+        "c^2 = dP/drho is the least-squares slope over the first X of each unloading branch's "
+        "pressure drop (X here); its error compares it with the slope over X/2", "-",
+        min=0.0, max=1.0, min_exclusive=True)
+    sound_speed_min_points: int = spec(
+        "fewest recorded points a sound-speed slope fit uses (more are taken if X holds fewer)",
+        min=3)
+    zero_pressure_fraction: float = spec(
+        "an unloading branch counts as unloaded once its pressure is below this fraction of "
+        "its peak; a branch ending above it is extended linearly to zero", "-",
+        min=0.0, max=0.5, min_exclusive=True)
+    extension_density_factor: float = spec(
+        "tables extend with the solid's bulk response (c_s = sqrt(K/rho_s)) up to this times "
+        "the solid density, when that lies above the last simulated density", "-", min=1.0,
+        max=3.0)
+    knots: int = spec("points of each hydrocode table (AUTODYN and LS-DYNA allow 10)",
+                      min=3, max=100)
+    knot_candidates: int = spec(
+        "fine grid the knots are chosen from (minimax dynamic programme, cost ~ candidates^3)",
+        min=20, max=1000)
+    surface_density_points: int = spec("density points of the P(rho, rho_max) surface grid",
+                                       min=4, max=2000)
+    surface_rho_max_points: int = spec("rho_max points of the P(rho, rho_max) surface grid",
+                                       min=2, max=2000)
 
 
 @dataclass(frozen=True)

@@ -1,2 +1,8 @@
 # Defaults of the 'contact' section (SI units). Every key of config.py's ContactConfig has its default here.
-contact: {}
+contact:
+  penalty_scale: 0.1        # LS-DYNA's default SLSFAC
+  max_omega_dt: 0.8         # covered by fem.time_step_safety <= 1/sqrt(1 + 0.8^2/4) = 0.928
+  friction: 0.0             # frictionless by default
+  friction_velocity: 1.0e-3 # m/s, regularisation of the Coulomb law
+  penetration_limit: 0.5    # deepest penetration still in contact, times h
+  search_margin: 0.3        # broad-phase margin, times h

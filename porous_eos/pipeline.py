@@ -1,0 +1,94 @@
+"""``build``: pack -> mesh -> simulate -> fit -> EOS file, with resume.
+
+The work folder ``<out>.work/`` keeps what a long run must not lose (the packing, the solver
+checkpoints, the finished unloading branches; see :mod:`porous_eos.simulate`). It is removed once
+the EOS file is written, unless ``keep_work``.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import UserError
+
+
+@dataclass
+class BuildResult:
+    path: Path
+    summary: dict = field(default_factory=dict)
+
+
+def work_folder(out: Path) -> Path:
+    return out.with_name(out.name + ".work")
+
+
+def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
+          keep_work: bool = False, snapshot_dir: str | Path | None = None,
+          log=print) -> BuildResult:
+    """Run the whole pipeline for ``cfg`` and write the EOS file ``out`` (atomically)."""
+    from .fit import fit_branches
+    from .meshing import mesh_packing
+    from .packing import pack
+    from .packing.model import Packing
+    from .simulate import run_protocol
+    from .table import write_eos_file
+
+    out = Path(out)
+    if out.suffix not in (".h5", ".hdf5"):
+        raise UserError(f"--out: {str(out)!r} must end in .h5 or .hdf5 (an HDF5 EOS file)")
+    work = work_folder(out)
+    if work.exists() and not resume and any(work.iterdir()):
+        raise UserError(f"{work}: an earlier run of {out.name} left its work folder; continue it "
+                        "with --resume, or delete the folder to start again")
+    work.mkdir(parents=True, exist_ok=True)
+    timings = {}
+
+    t0 = time.perf_counter()
+    packing_file = work / "packing.h5"
+    if resume and packing_file.exists():
+        packing = Packing.load(packing_file)
+        log(f"pack: reusing {packing_file}")
+    else:
+        packing = pack(cfg.packing, progress=progress)
+        packing.save(packing_file)
+    timings["pack_s"] = time.perf_counter() - t0
+    log(f"pack: {packing.n} grains, porosity {packing.porosity:.4f}, initial density "
+        f"{packing.initial_density(cfg.material.density):.1f} kg/m^3 ({timings['pack_s']:.1f} s)")
+
+    t0 = time.perf_counter()
+    mesh = mesh_packing(packing, cfg.mesh, progress=progress)
+    timings["mesh_s"] = time.perf_counter() - t0
+    log(f"mesh: {mesh.n_tets} tets, {mesh.n_nodes} nodes, {mesh.n_bodies} bodies "
+        f"({timings['mesh_s']:.1f} s)")
+
+    t0 = time.perf_counter()
+    branches = run_protocol(mesh, cfg, work / "simulation", resume=resume, progress=progress,
+                            snapshot_dir=snapshot_dir, log=log)
+    timings["simulate_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    tables = fit_branches(branches, cfg.fit)
+    timings["fit_s"] = time.perf_counter() - t0
+
+    energy_error = max([branches.loading.energy_balance_error()] +
+                       [b.energy_balance_error() for b in branches.unloading])
+    quality = {"energy_balance_error": (energy_error, "1")}
+    for name, seconds in timings.items():
+        quality[f"wall_time_{name}"] = (seconds, "s")
+    write_eos_file(out, config=cfg, packing=packing, mesh_summary=mesh, branches=branches,
+                   tables=tables, quality=quality)
+    if not keep_work:
+        shutil.rmtree(work, ignore_errors=True)
+    summary = {
+        "initial_density_kg_m3": packing.initial_density(cfg.material.density),
+        "porosity": packing.porosity,
+        "pressure_at_full_closure_Pa": float(tables.loading_pressure_at(cfg.material.density)),
+        "energy_balance_error": energy_error,
+        "fit_errors": {k: v for k, v in tables.quality.items()},
+        "wall_time_s": sum(timings.values()),
+        **timings,
+    }
+    return BuildResult(out, summary)

@@ -1,0 +1,344 @@
+"""Stage 3c: the compression protocol (paper sections 2.2, 3, 3.3) -> :class:`Branches`.
+
+One *loading* run compresses the RVE with rigid walls at a constant strain rate up to
+``simulation.target_density``; on its way it saves the full solver state at every peak density
+ρmax. From each of those checkpoints an independent *unloading* run reverses the walls (at
+``unloading_rate_factor`` times the loading speed) until the pressure falls to
+``unloading_end_pressure`` (the grains come apart, or the walls leave them).
+
+Work folder and resume. Everything a long run must not lose lives in a work folder beside the
+output (``<out>.work/``)::
+
+    run.json            what the folder belongs to (a hash of mesh + physics settings)
+    loading_latest.h5   the loading run's last periodic checkpoint (state + history so far)
+    rho_max_<k>.h5      the state at the k-th peak density (start of unloading k)
+    unloading_<k>.h5    the finished unloading branch k
+
+A killed run started again with ``resume=True`` continues the loading run from its last
+checkpoint and skips the unloadings already done; the solver restarts bit for bit, and loading
+runs in fixed chunks of steps, so a resumed run gives the same curves as an uninterrupted one.
+
+Wall speed. A strain rate ε̇ (1/s) of grains of physical size means a wall speed v = ε̇ L, with
+L the initial box length. The paper's converged rate is written "100 µs⁻¹"; read as
+1/(100 µs) = 10⁴ s⁻¹ it lets the elastic waves cross an 80-grain RVE of 0.5 mm sand (L ≈ 2 mm,
+c_L ≈ 6.2 km/s, 0.33 µs a crossing) about 50 times during the loading, i.e. quasi-static loading —
+which is what the paper's Fig. 4 shows. It is the default; ``porous-eos study rate`` checks it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .branches import Branches, EXTERNAL_WORK, History
+from .errors import SimulationError, UserError
+from .fem import element as fem_element
+from .fem.material import Material, von_mises
+from .fem.solver import FemSolver, FemState, History as FemHistory, StopWhen
+from .fem.walls import WallProgramme
+from .io import atomic_h5, atomic_path, write_dataset
+
+#: steps between the loading run's checks of the wall clock (a multiple of fem.output_steps
+#: keeps the recorded rows independent of where checkpoints happened)
+CHUNK_OUTPUT_ROWS = 10
+
+
+# --------------------------------------------------------------------------------------------
+# The protocol, from the config
+# --------------------------------------------------------------------------------------------
+
+def peak_densities(sim, initial_density: float) -> list[float]:
+    """The ρmax list: as configured, or ``sim.unloadings`` values spread evenly above the
+    initial density up to the target (the last one is the end of the loading run)."""
+    if sim.rho_max:
+        values = sorted(float(r) for r in sim.rho_max)
+        for r in values:
+            if not initial_density < r <= sim.target_density:
+                raise UserError(
+                    f"simulation.rho_max: {r:g} kg/m^3 must lie above the initial density "
+                    f"{initial_density:.1f} and at most simulation.target_density "
+                    f"{sim.target_density:g}")
+        return values
+    if sim.unloadings == 0:
+        return []
+    return [float(r) for r in np.linspace(initial_density, sim.target_density,
+                                          sim.unloadings + 1)[1:]]
+
+
+def wall_programme(sim, box_length: float, speed_factor: float = 1.0, start_time: float = 0.0,
+                   direction: float = 1.0, start_velocity=None) -> WallProgramme:
+    """Walls at x_i = L moving inward (``direction`` +1) or outward (-1) at ε̇ L: from
+    ``start_velocity`` (default at rest) at ``start_time``, ramped linearly over the time the
+    walls take for ``ramp_strain``, then constant."""
+    speed = sim.strain_rate * box_length * speed_factor
+    ramp = sim.ramp_strain / (sim.strain_rate * speed_factor)
+    axes = (0, 1, 2) if sim.mode == "triaxial" else (0,)
+    v = np.zeros(6)
+    for k in axes:
+        v[2 * k + 1] = -direction * speed
+    v_start = np.zeros(6) if start_velocity is None else np.asarray(start_velocity, float)
+    if ramp <= 0:
+        return WallProgramme(np.array([start_time]), v[None, :])
+    return WallProgramme(np.array([start_time, start_time + ramp]), np.vstack([v_start, v]))
+
+
+def _solid_wall_box(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Walls start on the faces of the periodic cell [0, L]^3, which the grain pieces fill."""
+    return np.zeros(3), np.full(3, mesh.box_length)
+
+
+def _force_terms(mesh, cfg, material: Material):
+    """Grain-grain contact, when the contact module is available."""
+    try:
+        from .fem.contact import GrainContact
+    except ImportError:  # pragma: no cover - contact is part of the package
+        return []
+    node_mass = material.density * mesh.nodal_volume
+    term = GrainContact.from_mesh(mesh, node_mass, material.bulk_modulus, cfg.contact)
+    return [term]
+
+
+# --------------------------------------------------------------------------------------------
+# Work folder
+# --------------------------------------------------------------------------------------------
+
+def run_key(mesh, cfg) -> str:
+    """Hash of everything that changes the simulated curves: mesh and physics settings."""
+    h = hashlib.sha256()
+    for a in (mesh.nodes, mesh.tets, mesh.tet_body):
+        h.update(np.ascontiguousarray(a).tobytes())
+    physics = {k: cfg.to_dict()[k] for k in ("material", "fem", "contact", "simulation")}
+    physics["simulation"] = {k: v for k, v in physics["simulation"].items()
+                             if k not in ("checkpoint_seconds", "snapshots")}
+    h.update(json.dumps(physics, sort_keys=True).encode())
+    return h.hexdigest()[:20]
+
+
+class WorkFolder:
+    def __init__(self, path: Path, key: str, resume: bool):
+        self.path = Path(path)
+        self.path.mkdir(parents=True, exist_ok=True)
+        marker = self.path / "run.json"
+        if marker.exists():
+            stored = json.loads(marker.read_text()).get("key")
+            if stored != key:
+                raise UserError(f"{self.path}: holds a run of other settings (key {stored}, this "
+                                f"run {key}); delete the folder or choose another --out")
+            if not resume:
+                for f in self.path.glob("*.h5"):
+                    f.unlink()
+        with atomic_path(marker) as tmp:
+            tmp.write_text(json.dumps({"key": key}) + "\n")
+
+    def file(self, name: str) -> Path:
+        return self.path / name
+
+
+def _save_state(path: Path, solver: FemSolver, extra: dict) -> None:
+    with atomic_h5(path) as f:
+        g = f.create_group("state")
+        for name, a in solver.checkpoint().items():
+            g.create_dataset(name, data=a)
+        h = f.create_group("history")
+        for name, a in solver.history.arrays().items():
+            h.create_dataset(name, data=a)
+        for key, value in extra.items():
+            f.attrs[key] = value
+
+
+def _load_state(path: Path):
+    with h5py.File(path, "r") as f:
+        arrays = {}
+        f["state"].visititems(lambda n, d: arrays.__setitem__(n, d[()])
+                              if isinstance(d, h5py.Dataset) else None)
+        rows = {n: list(d[()]) for n, d in f["history"].items()}
+        extra = dict(f.attrs)
+    return FemState.from_arrays(arrays), FemHistory(rows), extra
+
+
+# --------------------------------------------------------------------------------------------
+# Histories: solver rows -> the branches the fitter reads
+# --------------------------------------------------------------------------------------------
+
+def to_branch_history(fem_rows: dict, rho_max=None, attrs=None) -> History:
+    """The solver's history arrays as a :class:`~porous_eos.branches.History`. Energies are
+    renamed so that ``external_work`` (wall work + initial kinetic energy) balances the rest."""
+    energies = {EXTERNAL_WORK: fem_rows["wall_work"]}
+    for name in ("kinetic", "elastic", "plastic", "viscous", "contact"):
+        energies[name] = fem_rows[name]
+    return History(time=fem_rows["time"], density=fem_rows["density"],
+                   pressure=fem_rows["pressure"], wall_forces=fem_rows["wall_force"],
+                   energies=energies, contacts=fem_rows.get("contacts", np.zeros(0)),
+                   rho_max=rho_max, attrs=dict(attrs or {}))
+
+
+# --------------------------------------------------------------------------------------------
+# Snapshots for ParaView (paper Fig. 2)
+# --------------------------------------------------------------------------------------------
+
+def write_snapshot(path: Path, solver: FemSolver) -> None:
+    """VTU of the current state: displacement (nodes); von Mises stress, pressure, plastic
+    strain and body id (elements). SI units, stated in the field names."""
+    import meshio
+
+    s = solver.state
+    stress = s.stress
+    cells = [("tetra", solver.tets)]
+    mesh = meshio.Mesh(
+        points=s.x, cells=cells,
+        point_data={"displacement_m": s.x - solver.mesh.nodes},
+        cell_data={"von_mises_Pa": [von_mises(stress)],
+                   "pressure_Pa": [-(stress[0] + stress[1] + stress[2]) / 3.0],
+                   "plastic_strain": [s.eps_p.copy()],
+                   "body": [np.asarray(solver.tet_body, dtype=np.int32)]})
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, mesh, file_format="vtu")
+
+
+# --------------------------------------------------------------------------------------------
+# The runs
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class _Progress:
+    bar: object = None
+
+    @classmethod
+    def open(cls, enabled: bool, total: float, desc: str):
+        if not enabled:
+            return cls()
+        from tqdm import tqdm
+        return cls(tqdm(total=round(total, 1), desc=desc, unit="kg/m^3", leave=False,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} "
+                                   "[{elapsed}<{remaining}]"))
+
+    def update(self, solver: FemSolver, start: float, steps_per_s: float):
+        if self.bar is None:
+            return
+        self.bar.n = round(solver.density() - start, 1)
+        self.bar.set_postfix_str(f"ρ {solver.density():.1f} kg/m^3, P "
+                                 f"{solver.pressure() / 1e6:.2f} MPa, {steps_per_s:.0f} steps/s",
+                                 refresh=False)
+        self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
+                 progress: bool = False, snapshot_dir: str | Path | None = None,
+                 log=print) -> Branches:
+    """Loading to the target density with checkpoints at each ρmax, then one unloading run from
+    each; returns the :class:`Branches`. ``mesh`` a GrainMesh (renumbered for locality here)."""
+    sim = cfg.simulation
+    material = Material.from_config(cfg.material)
+    mesh, _, _ = fem_element.renumber_for_locality(mesh)
+    work = WorkFolder(Path(workdir), run_key(mesh, cfg), resume)
+    box = mesh.box_length
+    grain_mass = float(np.sum(material.density * mesh.nodal_volume))
+    initial_density = grain_mass / box ** 3
+    if initial_density >= sim.target_density:
+        raise UserError(f"simulation.target_density: {sim.target_density:g} kg/m^3 must exceed "
+                        f"the initial density {initial_density:.1f} kg/m^3")
+    peaks = peak_densities(sim, initial_density)
+    snapshots = sorted(sim.snapshots)
+    lo, hi = _solid_wall_box(mesh)
+
+    # ---- loading --------------------------------------------------------------------------
+    programme = wall_programme(sim, box)
+    latest = work.file("loading_latest.h5")
+    attrs = dict(mode=sim.mode, strain_rate=sim.strain_rate, kind="loading")
+    if resume and latest.exists():
+        state, history, extra = _load_state(latest)
+        solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
+                           force_terms=_force_terms(mesh, cfg, material), state=state)
+        solver.history = history
+        log(f"resuming the loading run at step {state.step}, ρ {solver.density():.1f} kg/m^3")
+    else:
+        solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
+                           force_terms=_force_terms(mesh, cfg, material))
+    chunk = CHUNK_OUTPUT_ROWS * cfg.fem.output_steps
+    stops = sorted(set(peaks) | {sim.target_density} | set(snapshots))
+    bar = _Progress.open(progress, sim.target_density - initial_density, "loading")
+    last_save = time.monotonic()
+    t_start, step_start = time.monotonic(), solver.state.step
+    try:
+        for target in stops:
+            if solver.density() >= target and (target not in peaks or
+                                               work.file(_peak_name(peaks, target)).exists()):
+                continue
+            while solver.density() < target:
+                solver.run(StopWhen(density_at_least=target, steps=chunk))
+                elapsed = max(time.monotonic() - t_start, 1e-9)
+                bar.update(solver, initial_density, (solver.state.step - step_start) / elapsed)
+                if time.monotonic() - last_save > sim.checkpoint_seconds:
+                    _save_state(latest, solver, {"kind": "loading"})
+                    last_save = time.monotonic()
+            if target in peaks:
+                _save_state(work.file(_peak_name(peaks, target)), solver,
+                            {"kind": "rho_max", "rho_max": target,
+                             "density_reached": solver.density()})
+            if target in snapshots and snapshot_dir is not None:
+                write_snapshot(Path(snapshot_dir) / f"snapshot_{target:.0f}.vtu", solver)
+    except SimulationError:
+        _save_state(latest, solver, {"kind": "loading"})
+        raise
+    finally:
+        bar.close()
+    _save_state(latest, solver, {"kind": "loading"})
+    loading = to_branch_history(solver.history.arrays(), attrs=dict(
+        attrs, steps=solver.state.step, wall_speed_m_s=sim.strain_rate * box))
+
+    # ---- unloadings -----------------------------------------------------------------------
+    unloading = []
+    for k, rho_max in enumerate(peaks):
+        done = work.file(f"unloading_{k}.h5")
+        if resume and done.exists():
+            with h5py.File(done, "r") as f:
+                unloading.append(History.read_group(f["unloading"], str(done)))
+            continue
+        branch = _unload(mesh, cfg, material, work.file(_peak_name(peaks, rho_max)), rho_max,
+                         initial_density, lo, hi)
+        with atomic_h5(done) as f:
+            branch.write_group(f.create_group("unloading"))
+        unloading.append(branch)
+        log(f"unloading {k + 1}/{len(peaks)} from ρmax {rho_max:.1f} kg/m^3: "
+            f"{len(branch)} rows, P {branch.pressure[0] / 1e6:.2f} -> "
+            f"{branch.pressure[-1] / 1e6:.2f} MPa")
+    return Branches(loading=loading, unloading=unloading, solid_density=material.density,
+                    bulk_modulus=material.bulk_modulus)
+
+
+def _peak_name(peaks, rho_max) -> str:
+    return f"rho_max_{peaks.index(rho_max)}.h5"
+
+
+def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo, hi) -> History:
+    """Reverse the walls from the state at ``rho_max`` until the pressure drops to the end value
+    (or the box is back at its initial size)."""
+    sim = cfg.simulation
+    state, _, _ = _load_state(checkpoint)
+    # the walls turn round smoothly: from their loading velocity to the unloading one
+    programme = wall_programme(sim, mesh.box_length, sim.unloading_rate_factor,
+                               start_time=state.time, direction=-1.0,
+                               start_velocity=state.wall_velocity)
+    solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
+                       force_terms=_force_terms(mesh, cfg, material), state=state)
+    p0 = solver.pressure()
+    if not p0 > sim.unloading_end_pressure:
+        raise SimulationError(f"unloading from ρmax {rho_max:.1f} kg/m^3: the pressure there is "
+                              f"{p0:.3g} Pa, not above simulation.unloading_end_pressure; no "
+                              "branch to unload")
+    # the walls never need to go further out than the initial box
+    solver.run(StopWhen(pressure_at_most=sim.unloading_end_pressure,
+                        predicate=lambda s: s.density() <= initial_density))
+    rows = solver.history.arrays()
+    return to_branch_history(rows, rho_max=rho_max, attrs=dict(
+        kind="unloading", rate_factor=sim.unloading_rate_factor, steps=int(rows["step"][-1])))
