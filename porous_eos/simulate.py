@@ -48,6 +48,9 @@ from .io import atomic_h5, atomic_path, write_dataset
 #: keeps the recorded rows independent of where checkpoints happened)
 CHUNK_OUTPUT_ROWS = 10
 
+#: the clock that times the periodic checkpoints (a module attribute so tests can drive it)
+_clock = time.monotonic
+
 
 # --------------------------------------------------------------------------------------------
 # The protocol, from the config
@@ -93,15 +96,23 @@ def _solid_wall_box(mesh) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros(3), np.full(3, mesh.box_length)
 
 
-def _force_terms(mesh, cfg, material: Material):
-    """Grain-grain contact, when the contact module is available."""
-    try:
-        from .fem.contact import GrainContact
-    except ImportError:  # pragma: no cover - contact is part of the package
-        return []
+def _new_solver(mesh, cfg, material: Material, programme: WallProgramme, lo, hi,
+                state: FemState | None = None) -> FemSolver:
+    """A solver with the grain-grain contact term, its penalty stiffness capped against the
+    solid's stable step (contact.py: the cap keeps fem.time_step_safety valid)."""
+    from .fem.contact import GrainContact
+
     node_mass = material.density * mesh.nodal_volume
-    term = GrainContact.from_mesh(mesh, node_mass, material.bulk_modulus, cfg.contact)
-    return [term]
+    contact = GrainContact.from_mesh(mesh, node_mass, material.bulk_modulus, cfg.contact)
+    solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
+                       force_terms=[contact], state=state)
+    # sized on the undeformed mesh (as FemSolver.solid_time_step at t = 0), so a resumed run
+    # and the unloading runs get the same springs as the loading run
+    wave_speed = np.sqrt(material.constrained_modulus / material.density)
+    tets = np.ascontiguousarray(mesh.tets, dtype=np.int64)
+    contact.set_solid_time_step(
+        float(np.min(fem_element.characteristic_length(mesh.nodes, tets))) / wave_speed)
+    return solver
 
 
 # --------------------------------------------------------------------------------------------
@@ -236,10 +247,10 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
                  progress: bool = False, snapshot_dir: str | Path | None = None,
                  log=print) -> Branches:
     """Loading to the target density with checkpoints at each ρmax, then one unloading run from
-    each; returns the :class:`Branches`. ``mesh`` a GrainMesh (renumbered for locality here)."""
+    each; returns the :class:`Branches`. ``mesh`` a GrainMesh as the mesher returns it."""
     sim = cfg.simulation
     material = Material.from_config(cfg.material)
-    mesh, _, _ = fem_element.renumber_for_locality(mesh)
+    # the mesher already numbers nodes and tets in Morton order (meshing/topology.py)
     work = WorkFolder(Path(workdir), run_key(mesh, cfg), resume)
     box = mesh.box_length
     grain_mass = float(np.sum(material.density * mesh.nodal_volume))
@@ -257,17 +268,16 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     attrs = dict(mode=sim.mode, strain_rate=sim.strain_rate, kind="loading")
     if resume and latest.exists():
         state, history, extra = _load_state(latest)
-        solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
-                           force_terms=_force_terms(mesh, cfg, material), state=state)
+        solver = _new_solver(mesh, cfg, material, programme, lo, hi, state)
         solver.history = history
         log(f"resuming the loading run at step {state.step}, ρ {solver.density():.1f} kg/m^3")
     else:
-        solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
-                           force_terms=_force_terms(mesh, cfg, material))
+        solver = _new_solver(mesh, cfg, material, programme, lo, hi)
     chunk = CHUNK_OUTPUT_ROWS * cfg.fem.output_steps
-    stops = sorted(set(peaks) | {sim.target_density} | set(snapshots))
+    stops = sorted(set(peaks) | {sim.target_density} |
+                   {r for r in snapshots if r <= sim.target_density})
     bar = _Progress.open(progress, sim.target_density - initial_density, "loading")
-    last_save = time.monotonic()
+    last_save = _clock()
     t_start, step_start = time.monotonic(), solver.state.step
     try:
         for target in stops:
@@ -278,9 +288,9 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
                 solver.run(StopWhen(density_at_least=target, steps=chunk))
                 elapsed = max(time.monotonic() - t_start, 1e-9)
                 bar.update(solver, initial_density, (solver.state.step - step_start) / elapsed)
-                if time.monotonic() - last_save > sim.checkpoint_seconds:
+                if _clock() - last_save > sim.checkpoint_seconds:
                     _save_state(latest, solver, {"kind": "loading"})
-                    last_save = time.monotonic()
+                    last_save = _clock()
             if target in peaks:
                 _save_state(work.file(_peak_name(peaks, target)), solver,
                             {"kind": "rho_max", "rho_max": target,
@@ -329,8 +339,7 @@ def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
     programme = wall_programme(sim, mesh.box_length, sim.unloading_rate_factor,
                                start_time=state.time, direction=-1.0,
                                start_velocity=state.wall_velocity)
-    solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
-                       force_terms=_force_terms(mesh, cfg, material), state=state)
+    solver = _new_solver(mesh, cfg, material, programme, lo, hi, state)
     p0 = solver.pressure()
     if not p0 > sim.unloading_end_pressure:
         raise SimulationError(f"unloading from ρmax {rho_max:.1f} kg/m^3: the pressure there is "

@@ -1,0 +1,170 @@
+"""Plain NumPy reference of the grain-grain penalty contact in :mod:`porous_eos.fem.contact`.
+
+Brute force, no broad phase: every surface node is tested against every surface triangle of
+every other body. Slow (O(nodes x triangles)) and meant only for tests, which compare the numba
+kernels against it on random configurations. The rules it implements are the contract:
+
+* For a surface node p of body A and each other body B: among B's triangles at distance
+  <= ``reach`` from p, the nearest one (closest point by Ericson's region method; ties within
+  a relative 1e-9 go to the face p lies most squarely behind, the largest (q - p) . n/|n|,
+  then to the lowest triangle index) carries the force. p is in contact with B when it lies
+  behind B's surface at q, (p - q) . n_psi < 0, with n_psi the angle-weighted pseudo-normal
+  of the faces tied at q (their unit normals, weighted by their angle at q when q is a vertex).
+* The gap is g = |q - p|, the spring k = min(k_node[p], cap) with
+  cap = beta^2 / (2 dt^2 (1/m_p + 1/m_B)), m_B the lightest surface node of body B; the force
+  on p is
+  k (q - p) (the closest-point direction, which is the face normal inside the face), and
+  -w_i k (q - p) goes to the face's node i with the barycentric weights w of q. Forces sum to
+  zero and, as q = sum w_i x_i and the force is parallel to q - p, so do their moments.
+* Energy 1/2 k g^2 per node-body contact; -dE/dp is the force (q is the closest point, so the
+  derivative of g does not involve dq/dp).
+* Optional regularised Coulomb friction: with the relative velocity v_r = v_p - sum w_i v_i and
+  its tangential part v_t, F_t = -mu k g v_t / sqrt(|v_t|^2 + v_eps^2), applied like the normal
+  force; the dissipated power -F_t . v_t >= 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Region codes of the closest point on a triangle (a, b, c) (Ericson, Real-Time Collision
+#: Detection, 2005, section 5.1.5): the face, three vertices, three edges.
+FACE, VERTEX_A, VERTEX_B, VERTEX_C, EDGE_AB, EDGE_BC, EDGE_CA = range(7)
+
+#: Relative tolerance under which two candidate distances count as equal (shared edges).
+TIE_TOLERANCE = 1e-9
+
+
+def closest_point_on_triangle(p, a, b, c):
+    """Closest points of points p to triangles (a, b, c), all (..., 3) arrays (broadcast).
+
+    Returns (q, w, region): q (..., 3), barycentric weights w (..., 3) with q = w0 a + w1 b + w2 c,
+    and the Voronoi region code (FACE, VERTEX_*, EDGE_*).
+    """
+    p, a, b, c = np.broadcast_arrays(*(np.asarray(t, dtype=np.float64) for t in (p, a, b, c)))
+    dot = lambda u, v: np.einsum("...i,...i->...", u, v)  # noqa: E731
+    ab, ac, ap, bp, cp = b - a, c - a, p - a, p - b, p - c
+    d1, d2 = dot(ab, ap), dot(ac, ap)
+    d3, d4 = dot(ab, bp), dot(ac, bp)
+    d5, d6 = dot(ab, cp), dot(ac, cp)
+    vc = d1 * d4 - d3 * d2
+    vb = d5 * d2 - d1 * d6
+    va = d3 * d6 - d5 * d4
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_ab = d1 / (d1 - d3)
+        t_ca = d2 / (d2 - d6)
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        denom = 1.0 / (va + vb + vc)
+    v_face, w_face = vb * denom, vc * denom
+    # Tests in Ericson's order: the first region whose condition holds wins.
+    conditions = [
+        (d1 <= 0) & (d2 <= 0),
+        (d3 >= 0) & (d4 <= d3),
+        (vc <= 0) & (d1 >= 0) & (d3 <= 0),
+        (d6 >= 0) & (d5 <= d6),
+        (vb <= 0) & (d2 >= 0) & (d6 <= 0),
+        (va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0),
+    ]
+    regions = [VERTEX_A, VERTEX_B, EDGE_AB, VERTEX_C, EDGE_CA, EDGE_BC]
+    zero, one = np.zeros_like(d1), np.ones_like(d1)
+    weights = [
+        (one, zero, zero),
+        (zero, one, zero),
+        (1 - t_ab, t_ab, zero),
+        (zero, zero, one),
+        (1 - t_ca, zero, t_ca),
+        (zero, 1 - t_bc, t_bc),
+    ]
+    face_w = (1 - v_face - w_face, v_face, w_face)
+    w = np.stack([np.select(conditions, [wt[j] for wt in weights], default=face_w[j])
+                  for j in range(3)], axis=-1)
+    region = np.select(conditions, regions, default=FACE)
+    q = w[..., 0:1] * a + w[..., 1:2] * b + w[..., 2:3] * c
+    return q, w, region
+
+
+def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_mass, dt_solid,
+                   max_omega_dt, reach, friction=0.0, friction_velocity=1e-3):
+    """Brute-force penalty contact forces at positions x (n, 3) and velocities v (n, 3).
+
+    tris (n_tris, 3) surface triangles (outward normal by the right-hand rule), tri_body
+    their body, snodes the surface nodes and snode_body their body, k_node (n,) N/m,
+    node_inv_mass (n,) 1/kg, dt_solid the solid's stable step (None = no stiffness cap),
+    reach the largest penetration counted (m).
+
+    Returns dict: force (n, 3) N, energy J, friction_power W, and contacts, a list of
+    (surface node, triangle, gap, k) sorted by (node, body).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    force = np.zeros_like(x)
+    a, b, c = x[tris[:, 0]], x[tris[:, 1]], x[tris[:, 2]]
+    normal = np.cross(b - a, c - a)
+    body_inv_mass_max = {int(body_id): node_inv_mass[tris[tri_body == body_id]].max()
+                         for body_id in np.unique(tri_body)}
+    energy = power = 0.0
+    contacts = []
+    for node, body in zip(snodes, snode_body):
+        p = x[node]
+        q, w, _ = closest_point_on_triangle(p[None, :], a, b, c)
+        d2 = np.sum((p - q) ** 2, axis=1)
+        for other in np.unique(tri_body):
+            if other == body:
+                continue
+            cand = np.flatnonzero((tri_body == other) & (d2 <= reach * reach))
+            if len(cand) == 0:
+                continue
+            dmin = d2[cand].min()
+            tied = cand[d2[cand] <= dmin * (1 + TIE_TOLERANCE)]
+            unit_normal = normal[tied] / np.linalg.norm(normal[tied], axis=1)[:, None]
+            align = np.einsum("ij,ij->i", q[tied] - p, unit_normal)
+            t = tied[np.argmax(align)]    # first of the maxima: lowest index on exact ties
+            pseudo = np.einsum("i,ij->j", _angle_weights(x, tris[tied], w[tied]), unit_normal)
+            if np.dot(p - q[t], pseudo) >= 0:
+                continue  # in front of body `other`'s surface at q: not inside it
+            k = k_node[node]
+            if dt_solid is not None:
+                k = min(k, max_omega_dt ** 2 / (dt_solid ** 2
+                                                * 2 * (node_inv_mass[node]
+                                                       + body_inv_mass_max[int(other)])))
+            f = k * (q[t] - p)
+            energy += 0.5 * k * d2[t]
+            if friction > 0:
+                gap = np.sqrt(d2[t])
+                n_hat = (q[t] - p) / gap
+                v_rel = v[node] - w[t] @ v[tris[t]]
+                v_t = v_rel - np.dot(v_rel, n_hat) * n_hat
+                f_t = -friction * k * gap * v_t / np.sqrt(np.dot(v_t, v_t) + friction_velocity ** 2)
+                power -= float(np.dot(f_t, v_t))
+                f = f + f_t
+            force[node] += f
+            for j in range(3):
+                force[tris[t, j]] -= w[t, j] * f
+            contacts.append((int(node), int(t), float(np.sqrt(d2[t])), float(k)))
+    return dict(force=force, energy=energy, friction_power=power, contacts=contacts)
+
+
+def _angle_weights(x, tris, w):
+    """Pseudo-normal weights of faces sharing a closest point: the face's angle at q where q is
+    one of its vertices (weight exactly 1 there), else 1 (q inside the face or on an edge)."""
+    out = np.ones(len(tris))
+    for i, (tri, wi) in enumerate(zip(tris, w)):
+        at = np.flatnonzero(wi == 1.0)
+        if len(at):
+            o = int(at[0])
+            u, v = x[tri[(o + 1) % 3]] - x[tri[o]], x[tri[(o + 2) % 3]] - x[tri[o]]
+            cosine = np.dot(u, v) / np.sqrt(np.dot(u, u) * np.dot(v, v))
+            out[i] = np.arccos(np.clip(cosine, -1.0, 1.0))
+    return out
+
+
+def broad_phase_pairs(x, tris, tri_body, snodes, snode_body, inflate):
+    """All (surface node, triangle) pairs of different bodies with the node inside the
+    triangle's axis-aligned box widened by ``inflate`` on every side (brute force)."""
+    tx = x[tris]
+    lo, hi = tx.min(axis=1) - inflate, tx.max(axis=1) + inflate
+    pairs = set()
+    for node, body in zip(snodes, snode_body):
+        p = x[node]
+        inside = np.all((p >= lo) & (p <= hi), axis=1) & (tri_body != body)
+        pairs.update((int(node), int(t)) for t in np.flatnonzero(inside))
+    return pairs

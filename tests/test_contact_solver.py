@@ -1,0 +1,203 @@
+"""Grain-grain contact through the explicit solver (porous_eos/fem/solver.py): Hertz and an
+elastic impact, on small gmsh meshes.
+
+Truths: Hertz, F = (4/3) E* sqrt(R*) delta^(3/2) for two equal spheres (R* = R/2,
+E* = E / (2 (1 - nu^2))); conservation of energy in a frictionless elastic impact.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from porous_eos.config import load_config
+from porous_eos.fem import element as el
+from porous_eos.fem import walls as wl
+from porous_eos.fem.contact import GrainContact
+from porous_eos.fem.material import Material
+from porous_eos.fem.solver import FemSolver, StopWhen
+from porous_eos.meshing.model import GrainMesh
+
+# quartz, kept elastic (no yield)
+QUARTZ = Material(density=2650.0, bulk_modulus=37.7e9, shear_modulus=46.9e9, yield_stress=1e15,
+                  hardening=0.0)
+
+
+def gmsh_ball(radius, size_formula, hemisphere=False):
+    """Nodes (m) and positively oriented tets of a gmsh ball (or its upper half, flat face on
+    z = 0), element size given by a gmsh MathEval formula in x, y, z."""
+    import gmsh
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        gmsh.model.add("ball")
+        if hemisphere:
+            gmsh.model.occ.addSphere(0, 0, 0, radius, -1, 0.0, np.pi / 2, 2 * np.pi)
+        else:
+            gmsh.model.occ.addSphere(0, 0, 0, radius)
+        gmsh.model.occ.synchronize()
+        field = gmsh.model.mesh.field.add("MathEval")
+        gmsh.model.mesh.field.setString(field, "F", size_formula)
+        gmsh.model.mesh.field.setAsBackgroundMesh(field)
+        for key in ("Mesh.MeshSizeExtendFromBoundary", "Mesh.MeshSizeFromPoints",
+                    "Mesh.MeshSizeFromCurvature"):
+            gmsh.option.setNumber(key, 0)
+        gmsh.model.mesh.generate(3)
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        _, conn = gmsh.model.mesh.getElementsByType(4)
+    finally:
+        gmsh.finalize()
+    tags = np.asarray(tags, dtype=np.int64)
+    index = np.full(tags.max() + 1, -1, dtype=np.int64)
+    index[tags] = np.arange(len(tags))
+    tets = index[np.asarray(conn, dtype=np.int64).reshape(-1, 4)]
+    x = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
+    used = np.unique(tets)
+    renumber = np.full(len(x), -1, dtype=np.int64)
+    renumber[used] = np.arange(len(used))
+    tets, x = renumber[tets], x[used]
+    if hemisphere:
+        x[np.abs(x[:, 2]) < 1e-9 * radius, 2] = 0.0      # the flat face exactly on z = 0
+    return x, tets
+
+
+def two_body_mesh(xa, ta, xb, tb, box_length):
+    nodes = np.concatenate([xa, xb])
+    tets = np.concatenate([ta, tb + len(xa)])
+    vol = el.tet_volumes(nodes, tets)
+    tets[vol < 0] = tets[vol < 0][:, [0, 2, 1, 3]]
+    tet_body = np.repeat(np.arange(2, dtype=np.int32), [len(ta), len(tb)])
+    node_body = np.repeat(np.arange(2, dtype=np.int32), [len(xa), len(xb)])
+    surface = el.boundary_faces(tets)   # orientation is fixed by GrainContact.from_mesh
+    return GrainMesh(nodes, tets, tet_body, node_body, surface, node_body[surface[:, 0]],
+                     el.nodal_volumes(nodes, tets, len(nodes)), np.arange(2, dtype=np.int32),
+                     box_length)
+
+
+def make_contact(mesh, **contact_overrides):
+    cfg = replace(load_config().contact, **contact_overrides)
+    dt_solid = el.characteristic_length(mesh.nodes, mesh.tets).min() / QUARTZ.wave_speed
+    return GrainContact.from_mesh(mesh, QUARTZ.density * mesh.nodal_volume,
+                                  QUARTZ.bulk_modulus, cfg, dt_solid=dt_solid)
+
+
+class Recorder:
+    """The contact as the solver's force term, recording the force it passes from body 0 to
+    body 1 along z and the deepest penetration."""
+    name = "contact"
+
+    def __init__(self, contact, node_body):
+        self.contact = contact
+        self.on_upper = node_body == 1
+        self.rows = []
+        self.deepest = 0.0
+
+    def add_forces(self, x, v, f, dt, time):
+        self.contact.add_forces(x, v, f, dt, time)
+        self.rows.append((time, f[self.on_upper, 2].sum()))
+        if self.contact.records:
+            self.deepest = max(self.deepest, max(c[2] for c in self.contact.contacts()))
+
+
+class MassDamping:
+    """Dynamic relaxation for the quasi-static Hertz test: a force -c m v on every node. It
+    kills the slow mode of a ball on the Hertz spring (period ~ 7 us here, thousands of steps)
+    and vanishes at rest, so the force on the hold is the static one."""
+    name = "damping"
+
+    def __init__(self, mass, rate):
+        self.cm = rate * mass[:, None]
+
+    def add_forces(self, x, v, f, dt, time):
+        f -= self.cm * v
+
+
+def hertz_stiffness(material, radius):
+    K, G = material.bulk_modulus, material.shear_modulus
+    nu = (3 * K - 2 * G) / (2 * (3 * K + G))
+    e_star = material.young_modulus / (2 * (1 - nu ** 2))     # two equal spheres
+    return 4.0 / 3.0 * e_star * np.sqrt(radius / 2)            # F = this * delta^1.5
+
+
+def hertz_hemispheres(radius, h_pole, delta, penalty_scale, t_load, t_hold, far=4, grow=0.25,
+                      damping=2e6):
+    """Two hemispheres, domes touching, flat faces on the z walls: the frictionless walls are
+    the mirror planes of a chain of spheres, so the wall approach is the centre approach of two
+    spheres in contact. The top wall moves down by delta (velocity ramped up and down), holds,
+    and the contact force is averaged over the hold. Returns (F / F_Hertz, mesh size)."""
+    size = f"Min({radius / far}, {h_pole} + {grow} * Sqrt(x*x + y*y + (z-{radius})^2))"
+    xa, ta = gmsh_ball(radius, size, hemisphere=True)
+    xb = xa * [1, 1, -1] + [0, 0, 2 * radius]                    # mirror: dome down on top
+    mesh = two_body_mesh(xa, ta, xb, ta.copy(), 2 * radius)
+    contact = make_contact(mesh, penalty_scale=penalty_scale)
+    recorder = Recorder(contact, mesh.node_body)
+    # top wall velocity: ramp to -u, hold, ramp to 0 (trapezoid of area delta), then rest
+    ramp = 0.25 * t_load
+    u = delta / (t_load - ramp)
+    times = np.array([0.0, ramp, t_load - ramp, t_load])
+    velocity = np.zeros((4, 6))
+    velocity[1:3, 5] = -u
+    programme = wl.WallProgramme(times, velocity, active=(False,) * 4 + (True, True))
+    fem = replace(load_config().fem, output_steps=50)
+    damper = MassDamping(QUARTZ.density * mesh.nodal_volume, damping)
+    solver = FemSolver(mesh, QUARTZ, programme, fem, force_terms=[recorder, damper])
+    solver.run(StopWhen(end_time=t_load + t_hold))
+    approach = 2 * radius - (solver.state.wall_hi[2] - solver.state.wall_lo[2])
+    assert approach == pytest.approx(delta, rel=1e-3)
+    rows = np.array(recorder.rows)
+    hold = rows[:, 0] >= t_load + 0.5 * t_hold        # the second half of the hold
+    force = rows[hold, 1].mean()
+    return force / (hertz_stiffness(QUARTZ, radius) * delta ** 1.5), len(mesh.tets), contact
+
+
+@pytest.mark.slow
+def test_hertz_two_spheres():
+    """delta = 1% of R: contact radius a = sqrt(R delta / 2) = 0.071 R. Resolution: h = R/50 at
+    the poles (a/h = 3.5), growing to R/4, 4800 tets; penalty_scale 1.0 (at the default 0.1 the
+    penalty's own compliance, of order 2 h/a times the approach, makes F/F_Hertz = 0.52). Measured
+    F/F_Hertz = 1.049 here and 1.032 at h = R/100 (a/h = 7, 12.7k tets): the rest is the
+    finite ball (its centre is R, not infinitely, far from the contact) and the linear tets."""
+    radius = 1e-3
+    ratio, n_tets, contact = hertz_hemispheres(radius, radius / 50, 0.01 * radius,
+                                               penalty_scale=1.0, t_load=2e-6, t_hold=1.5e-6)
+    assert ratio == pytest.approx(1.0, abs=0.05), f"F/F_Hertz = {ratio:.4f} ({n_tets} tets)"
+    # the load went through the contact: dozens of springs on the pole, nothing released
+    stats = contact.stats()
+    assert stats.body_pairs == 1 and stats.contact_nodes > 20
+
+
+@pytest.mark.slow
+def test_elastic_impact_of_two_spheres_conserves_energy():
+    """Two balls (R = 1 mm, h = R/4) meet head-on at 1 m/s each, frictionless, no bulk
+    viscosity: after they separate the kinetic + elastic energy equals the initial kinetic
+    energy within 2%, the penalty energy is back to zero, and no node went deeper than
+    0.05 h into the other ball (the documented tolerance, a tenth of the reach)."""
+    radius, h = 1e-3, 0.25e-3
+    x, t = gmsh_ball(radius, f"{h}")
+    gap = 1e-6                                        # m: they meet after 0.5 us
+    mesh = two_body_mesh(x - [0, 0, radius + gap / 2], t, x + [0, 0, radius + gap / 2], t.copy(),
+                         4 * radius)
+    contact = make_contact(mesh)
+    recorder = Recorder(contact, mesh.node_body)
+    v0 = np.zeros_like(mesh.nodes)
+    v0[mesh.node_body == 0, 2] = 1.0
+    v0[mesh.node_body == 1, 2] = -1.0
+    fem = replace(load_config().fem, output_steps=50, bulk_viscosity_linear=0.0,
+                  bulk_viscosity_quadratic=0.0)
+    solver = FemSolver(mesh, QUARTZ, wl.WallProgramme.triaxial(0.0, active=(False,) * 6), fem,
+                       force_terms=[recorder], initial_velocity=v0,
+                       wall_lo=[-1.0, -1.0, -1.0], wall_hi=[1.0, 1.0, 1.0])
+    solver.run(StopWhen(end_time=12e-6))
+    history = solver.history.arrays()
+    e0 = history["kinetic"][0]
+    assert max(history["contact"]) > 0.3 * e0          # the collision did happen
+    assert contact.records == 0 and contact.energy == 0.0   # and is over
+    total = history["kinetic"][-1] + history["internal"][-1]
+    assert total == pytest.approx(e0, rel=0.02)
+    # the solver's measured contact work agrees with the penalty energy at all times
+    assert abs(history["contact"][-1]) < 0.01 * e0
+    m, vz = solver.mass, solver.state.v[:, 2]
+    upper = mesh.node_body == 1
+    assert (m * vz)[upper].sum() > 0                    # the upper ball bounced back up
+    assert recorder.deepest < 0.05 * contact.element_size

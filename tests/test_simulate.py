@@ -1,0 +1,141 @@
+"""The compression protocol against exact answers: full closure gives the solid's bulk response,
+unloading is elastic and returns to zero pressure, energy balances, and a killed run resumes to
+the same curves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from porous_eos import simulate as sm
+from porous_eos.config import load_config
+from porous_eos.errors import UserError
+from porous_eos.fem.solver import FemSolver
+from porous_eos.meshing import mesh_packing
+from porous_eos.packing.model import Packing
+
+
+def test_default_peak_densities_spread_from_initial_to_target():
+    cfg = load_config()
+    peaks = sm.peak_densities(cfg.simulation, 1650.0)
+    assert len(peaks) == cfg.simulation.unloadings == 8
+    assert peaks[-1] == cfg.simulation.target_density
+    assert np.allclose(np.diff(peaks), (cfg.simulation.target_density - 1650.0) / 8)
+
+
+def test_peak_density_outside_the_run_is_one_clear_line():
+    cfg = load_config(overrides={"simulation": {"rho_max": [1500.0]}})
+    with pytest.raises(UserError, match=r"simulation.rho_max: 1500 kg/m\^3 must lie above"):
+        sm.peak_densities(cfg.simulation, 1650.0)
+
+
+def test_wall_programme_is_the_papers_boundary_condition():
+    sim = load_config().simulation
+    prog = sm.wall_programme(sim, 2e-3)
+    ramp = sim.ramp_strain / sim.strain_rate
+    v = prog.velocity(2 * ramp)
+    # eq. (1): walls at x_i = 0 fixed, walls at x_i = l moving inward at v0 = rate * l
+    assert np.allclose(v[0::2], 0.0)
+    assert np.allclose(v[1::2], -sim.strain_rate * 2e-3)
+    assert np.allclose(prog.velocity(0.0), 0.0)
+    assert np.allclose(prog.velocity(ramp / 2), v / 2)
+    uni = sm.wall_programme(load_config(overrides={"simulation": {"mode": "uniaxial"}}).simulation,
+                            2e-3).velocity(2 * ramp)
+    assert uni[1] < 0 and np.allclose(uni[2:], 0.0)
+
+
+def test_unloading_turns_the_walls_round_smoothly():
+    sim = load_config().simulation
+    v_load = sm.wall_programme(sim, 1e-3).velocity(1.0)
+    prog = sm.wall_programme(sim, 1e-3, sim.unloading_rate_factor, start_time=5e-6,
+                             direction=-1.0, start_velocity=v_load)
+    assert np.allclose(prog.velocity(5e-6), v_load)
+    assert np.allclose(prog.velocity(1.0), -v_load * sim.unloading_rate_factor)
+
+
+# ---- runs on a small exact packing ----------------------------------------------------------
+
+def _cubic_packing(gap=1e-3):
+    """8 spheres on a simple cubic lattice (2 x 2 x 2) in a periodic box of L = 1 mm, each
+    sphere a hair smaller than touching: packing fraction pi/6 (1 - gap)^3."""
+    length = 1e-3
+    a = length / 2
+    centres = np.array([[i, j, k] for i in range(2) for j in range(2) for k in range(2)],
+                       float) * a + a / 2
+    return Packing(centres, np.full(8, a / 2 * (1 - gap)), length, seed=0)
+
+
+def _small_config(**simulation):
+    sim = dict(target_density=2750.0, rho_max=[2000.0, 2750.0], strain_rate=2.0e4)
+    sim.update(simulation)
+    return load_config("draft", overrides={
+        "mesh": {"elements_per_box": 12, "cache": False, "processes": 1},
+        "fem": {"output_steps": 20},
+        "simulation": sim})
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    cfg = _small_config()
+    mesh = mesh_packing(_cubic_packing(), cfg.mesh)
+    branches = sm.run_protocol(mesh, cfg, tmp_path_factory.mktemp("work"), log=lambda *_: None)
+    return cfg, mesh, branches
+
+
+@pytest.mark.slow
+def test_full_closure_gives_the_solid_bulk_response(small_run):
+    cfg, _, branches = small_run
+    loading = branches.loading
+    # beyond full pore closure dP/drho -> K / rho_s: c -> sqrt(K / rho_s) = 3772 m/s for quartz
+    rho, p = loading.density, loading.pressure
+    top = rho > 2680.0
+    slope = np.polyfit(rho[top], p[top], 1)[0]
+    c_solid = np.sqrt(cfg.material.bulk_modulus / cfg.material.density)
+    assert np.sqrt(slope) == pytest.approx(c_solid, rel=0.05)
+
+
+@pytest.mark.slow
+def test_unloading_is_elastic_and_returns_to_zero_pressure(small_run):
+    cfg, _, branches = small_run
+    assert [b.rho_max for b in branches.unloading] == [2000.0, 2750.0]
+    for branch in branches.unloading:
+        assert branch.pressure[0] > 1e6
+        assert branch.pressure[-1] <= cfg.simulation.unloading_end_pressure
+        plastic = branch.energies["plastic"]
+        # no new plastic work while unloading (paper section 3.3): < 1 % of what loading did
+        assert plastic[-1] - plastic[0] < 0.01 * plastic[0]
+        assert branch.energy_balance_error() < 0.02
+
+
+@pytest.mark.slow
+def test_loading_energy_balance(small_run):
+    _, _, branches = small_run
+    assert branches.loading.energy_balance_error() < 0.02
+
+
+@pytest.mark.slow
+def test_killed_run_resumes_to_the_same_curves(small_run, tmp_path, monkeypatch):
+    cfg, mesh, reference = small_run
+    cfg = cfg.replace({"simulation": {"checkpoint_seconds": 1.0}})
+    calls = {"n": 0}
+    real_run = FemSolver.run
+
+    def dying_run(self, stop):
+        calls["n"] += 1
+        if calls["n"] == 6:
+            raise KeyboardInterrupt  # the kill, after some chunks and at least one checkpoint
+        return real_run(self, stop)
+
+    clock = iter(range(0, 10 ** 6, 10))  # 10 s between polls: a checkpoint after every chunk
+    monkeypatch.setattr(sm, "_clock", lambda: next(clock))
+    monkeypatch.setattr(FemSolver, "run", dying_run)
+    with pytest.raises(KeyboardInterrupt):
+        sm.run_protocol(mesh, cfg, tmp_path, log=lambda *_: None)
+    monkeypatch.setattr(FemSolver, "run", real_run)
+    said = []
+    resumed = sm.run_protocol(mesh, cfg, tmp_path, resume=True, log=said.append)
+    assert any(line.startswith("resuming the loading run at step") for line in said), said
+    np.testing.assert_array_equal(resumed.loading.pressure, reference.loading.pressure)
+    np.testing.assert_array_equal(resumed.loading.density, reference.loading.density)
+    for a, b in zip(resumed.unloading, reference.unloading):
+        np.testing.assert_array_equal(a.pressure, b.pressure)
