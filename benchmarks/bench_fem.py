@@ -64,7 +64,7 @@ def time_steps(solver, steps: int):
     stress, eps_p, x, v = s.stress.copy(), s.eps_p.copy(), s.x.copy(), s.v.copy()
     for _ in range(steps):
         t0 = time.perf_counter()
-        el.element_pass(s.x, s.v, solver.tets, solver.vol0, stress, eps_p,
+        el.element_pass(s.x, s.v, solver.kernel_tets, solver.vol0, stress, eps_p,
                         solver.p_nodal, solver.nodal_weight, s.dt, mat.bulk_modulus,
                         mat.shear_modulus, mat.density, mat.yield_stress, mat.hardening,
                         fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic,

@@ -142,9 +142,10 @@ class ContactConfig:
         "LS-DYNA SLSFAC: segment stiffness k = penalty_scale * K * A^2 / V (A face area, "
         "V volume of the tet that owns the face)", "-", min=0.0, min_exclusive=True, max=10.0)
     max_omega_dt: float = spec(
-        "stiffness cap: each contact spring keeps omega * dt_solid <= this (omega = "
-        "sqrt(k (1/m_node + 1/m_face)), dt_solid = min l/c); stable with the springs while "
-        "fem.time_step_safety <= 1/sqrt(1 + this^2/4) (0.928 for 0.8)",
+        "stiffness cap: the assembled contact keeps omega * dt_solid <= this (each spring "
+        "sqrt(k (1/m_node + 1/m_lightest_node_of_other_body)) * dt_solid <= this/sqrt(2), "
+        "dt_solid = min l/c); stable with the springs while fem.time_step_safety <= "
+        "1/sqrt(1 + this^2/4) (0.928 for 0.8)",
         "-", min=0.0, min_exclusive=True, max=2.0)
     friction: float = spec("Coulomb friction coefficient (static = dynamic); 0 = frictionless",
                            "-", min=0.0, max=2.0)

@@ -87,7 +87,7 @@ def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
         "porosity": packing.porosity,
         "pressure_at_full_closure_Pa": float(tables.loading_pressure_at(cfg.material.density)),
         "energy_balance_error": energy_error,
-        "fit_errors": {k: v for k, v in tables.quality.items()},
+        "fit_errors": {k: v for k, v in tables.quality.items() if k != "energy_balance_error"},
         "wall_time_s": sum(timings.values()),
         **timings,
     }

@@ -181,18 +181,22 @@ def chunk_bounds(n: int, chunks: int) -> np.ndarray:
 # rows of the per-chunk scratch array of the element pass, one row of BLOCK lanes per quantity.
 # One 1-D array indexed row * BLOCK + lane, with a fixed trip count, lets LLVM prove that rows do
 # not overlap, so the element loop vectorises; separate arrays need alias checks the vectoriser
-# gives up on, and min() reductions and log() block it too (hence the reductions after the loop
-# and the rate-form pressure).
+# gives up on, and min() reductions and log() block it too (hence the reductions in the scatter
+# loop and the rate-form pressure).
 R_X, R_V, R_SIG, R_EP, R_VOL0, R_PN, R_F = 0, 12, 24, 30, 31, 32, 33
 R_DT, R_RATIO, R_MASK = 45, 46, 47
 N_ROWS = 48
+#: unsigned index constants: mixing np.uintp with a signed int gives a float in numba
+ONE, TWO, THREE = np.uintp(1), np.uintp(2), np.uintp(3)
 
 
 @njit(**KERNEL_OPTIONS)
 def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, nodal_weight):
     """The element math of one gathered block (rows R_*): kinematics, stress update, bulk
-    viscosity, stable step, nodal forces. Branch-free over the lanes, so that it vectorises.
-    Returns the block's (stress work, plastic work, viscous work), masked lanes excluded."""
+    viscosity, stable step, nodal forces. Branch-free over the lanes, so that it vectorises; a
+    function of its own, so that LLVM sees S as the only array and keeps the loop's constants in
+    registers (inlined into the element pass it took 15% more instructions). Returns the block's
+    (stress work, plastic work, viscous work), padded lanes (mask 0) excluded."""
     M = K + 4.0 * G / 3.0
     two_g_dt = 2.0 * G * dt_prev
     k_dt = K * dt_prev
@@ -200,38 +204,32 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
     w_pl = 0.0
     w_visc = 0.0
     for lane in range(BLOCK):
-        # ---- mid-step geometry -> velocity gradient L = sum_a v_a (x) grad N_a
+        # mid-step geometry -> velocity gradient L = sum_a v_a (x) grad N_a
         vx0 = S[(R_V + 0) * BLOCK + lane]
         vy0 = S[(R_V + 1) * BLOCK + lane]
         vz0 = S[(R_V + 2) * BLOCK + lane]
-        vx1 = S[(R_V + 3) * BLOCK + lane]
-        vy1 = S[(R_V + 4) * BLOCK + lane]
-        vz1 = S[(R_V + 5) * BLOCK + lane]
-        vx2 = S[(R_V + 6) * BLOCK + lane]
-        vy2 = S[(R_V + 7) * BLOCK + lane]
-        vz2 = S[(R_V + 8) * BLOCK + lane]
-        vx3 = S[(R_V + 9) * BLOCK + lane]
-        vy3 = S[(R_V + 10) * BLOCK + lane]
-        vz3 = S[(R_V + 11) * BLOCK + lane]
-        d1x = vx1 - vx0
-        d1y = vy1 - vy0
-        d1z = vz1 - vz0
-        d2x = vx2 - vx0
-        d2y = vy2 - vy0
-        d2z = vz2 - vz0
-        d3x = vx3 - vx0
-        d3y = vy3 - vy0
-        d3z = vz3 - vz0
+        d1x = S[(R_V + 3) * BLOCK + lane] - vx0
+        d1y = S[(R_V + 4) * BLOCK + lane] - vy0
+        d1z = S[(R_V + 5) * BLOCK + lane] - vz0
+        d2x = S[(R_V + 6) * BLOCK + lane] - vx0
+        d2y = S[(R_V + 7) * BLOCK + lane] - vy0
+        d2z = S[(R_V + 8) * BLOCK + lane] - vz0
+        d3x = S[(R_V + 9) * BLOCK + lane] - vx0
+        d3y = S[(R_V + 10) * BLOCK + lane] - vy0
+        d3z = S[(R_V + 11) * BLOCK + lane] - vz0
         # current edges b_k = x_k - x_0 at x^n; mid-step edges a_k = b_k - dt/2 d_k
-        b1x = S[(R_X + 3) * BLOCK + lane] - S[(R_X + 0) * BLOCK + lane]
-        b1y = S[(R_X + 4) * BLOCK + lane] - S[(R_X + 1) * BLOCK + lane]
-        b1z = S[(R_X + 5) * BLOCK + lane] - S[(R_X + 2) * BLOCK + lane]
-        b2x = S[(R_X + 6) * BLOCK + lane] - S[(R_X + 0) * BLOCK + lane]
-        b2y = S[(R_X + 7) * BLOCK + lane] - S[(R_X + 1) * BLOCK + lane]
-        b2z = S[(R_X + 8) * BLOCK + lane] - S[(R_X + 2) * BLOCK + lane]
-        b3x = S[(R_X + 9) * BLOCK + lane] - S[(R_X + 0) * BLOCK + lane]
-        b3y = S[(R_X + 10) * BLOCK + lane] - S[(R_X + 1) * BLOCK + lane]
-        b3z = S[(R_X + 11) * BLOCK + lane] - S[(R_X + 2) * BLOCK + lane]
+        px0 = S[(R_X + 0) * BLOCK + lane]
+        py0 = S[(R_X + 1) * BLOCK + lane]
+        pz0 = S[(R_X + 2) * BLOCK + lane]
+        b1x = S[(R_X + 3) * BLOCK + lane] - px0
+        b1y = S[(R_X + 4) * BLOCK + lane] - py0
+        b1z = S[(R_X + 5) * BLOCK + lane] - pz0
+        b2x = S[(R_X + 6) * BLOCK + lane] - px0
+        b2y = S[(R_X + 7) * BLOCK + lane] - py0
+        b2z = S[(R_X + 8) * BLOCK + lane] - pz0
+        b3x = S[(R_X + 9) * BLOCK + lane] - px0
+        b3y = S[(R_X + 10) * BLOCK + lane] - py0
+        b3z = S[(R_X + 11) * BLOCK + lane] - pz0
         a1x = b1x - hd * d1x
         a1y = b1y - hd * d1y
         a1z = b1z - hd * d1z
@@ -262,7 +260,7 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
         lzy = (d1z * c1y + d2z * c2y + d3z * c3y) * inv_m
         lzz = (d1z * c1z + d2z * c2z + d3z * c3z) * inv_m
         vol_mid = det_m / 6.0
-        # ---- current geometry x^n -> gradients for the force, volume, length
+        # current geometry x^n -> gradients for the force, volume, length
         e1x = b2y * b3z - b2z * b3y
         e1y = b2z * b3x - b2x * b3z
         e1z = b2x * b3y - b2y * b3x
@@ -292,7 +290,7 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
                    + g3y * g3y + g3z * g3z)
         length = 1.0 / np.sqrt(grad_sq)
         ratio = vol / S[R_VOL0 * BLOCK + lane]
-        # ---- Hughes-Winget rotation of the old stress: R = I + f (What + What^2),
+        # Hughes-Winget rotation of the old stress: R = I + f (What + What^2),
         # What the skew matrix of t = dt/2 * axial(W), f = 2 / (1 + |t|^2)
         dxx = lxx
         dyy = lyy
@@ -335,7 +333,7 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
         oxy = txx * ryx + txy * ryy + txz * ryz
         oyz = tyx * rzx + tyy * rzy + tyz * rzz
         ozx = tzx * rxx + tzy * rxy + tzz * rxz
-        # ---- pressure (rate form, or nodal-averaged) and deviator trial + return map
+        # pressure (rate form, or nodal-averaged) and deviator trial + return map
         tr_d = dxx + dyy + dzz
         mean_rot = (oxx + oyy + ozz) / 3.0
         p_rate = -mean_rot - k_dt * tr_d
@@ -367,13 +365,13 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
         S[(R_SIG + 4) * BLOCK + lane] = nyz
         S[(R_SIG + 5) * BLOCK + lane] = nzx
         S[R_EP * BLOCK + lane] = ep_old + dep
-        # ---- energies over the step n-1 -> n (mid-step stress power), masked
+        # energies over the step n-1 -> n (mid-step stress power), masked
         mask = S[R_MASK * BLOCK + lane]
         power = ((oxx + nxx) * dxx + (oyy + nyy) * dyy + (ozz + nzz) * dzz
                  + 2.0 * ((oxy + nxy) * dxy + (oyz + nyz) * dyz + (ozx + nzx) * dzx))
         w_int += mask * 0.5 * power * vol_mid * dt_prev
         w_pl += mask * vol_mid * dep * (flow + 0.5 * hardening * dep)
-        # ---- bulk viscosity (compression only) and the stable step
+        # bulk viscosity (compression only) and the stable step
         rho_cur = rho / ratio
         c_wave = np.sqrt(M / rho_cur)
         compress = min(tr_d, 0.0)
@@ -385,13 +383,14 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
         S[R_DT * BLOCK + lane] = length / (q_speed + np.sqrt(q_speed * q_speed
                                                              + c_wave * c_wave))
         S[R_RATIO * BLOCK + lane] = ratio
-        # ---- internal force at x^n: f_a = -V (sigma - q I) grad N_a
-        fxx = -vol * (nxx - q_visc)
-        fyy = -vol * (nyy - q_visc)
-        fzz = -vol * (nzz - q_visc)
-        fxy = -vol * nxy
-        fyz = -vol * nyz
-        fzx = -vol * nzx
+        # internal force at x^n: f_a = -V (sigma - q I) grad N_a; padded lanes add 0
+        mvol = -vol * mask
+        fxx = mvol * (nxx - q_visc)
+        fyy = mvol * (nyy - q_visc)
+        fzz = mvol * (nzz - q_visc)
+        fxy = mvol * nxy
+        fyz = mvol * nyz
+        fzx = mvol * nzx
         S[(R_F + 0) * BLOCK + lane] = fxx * g0x + fxy * g0y + fzx * g0z
         S[(R_F + 1) * BLOCK + lane] = fxy * g0x + fyy * g0y + fyz * g0z
         S[(R_F + 2) * BLOCK + lane] = fzx * g0x + fyz * g0y + fzz * g0z
@@ -422,67 +421,104 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
     nodal pressures ``p_nodal`` (nodal-averaged pressure tet). ``bounds`` splits the tets into
     chunks, one per thread and force buffer; ``out[c]`` receives the chunk's sums (OUT_*). The
     split is fixed, so results do not depend on scheduling: a rerun is bit-identical.
+
+    Each chunk runs in blocks of BLOCK tets, in three loops: a scalar gather of the block's node
+    and element data into the scratch rows S, the branch-free element math over the lanes
+    (element_block, vectorised), and a scalar store of the state and scatter-add of the forces.
+    Indices are converted to unsigned (``np.uintp``) and node data read through flat views
+    (index 3 n + k) before indexing: numba wraps negative signed indices around and multiplies
+    by runtime strides, several integer instructions per indexed access, and the gather and
+    scatter are nothing but indexed accesses (this cut their instructions by a third). The last
+    block of a chunk is padded with copies of the chunk's last tet, masked out of the sums and
+    forces (the copies store the same stress), so that every loop has the fixed trip count
+    BLOCK and no branch. ``tets`` may be int32 (FemSolver passes it so: half the index traffic)
+    or int64.
     """
     n_chunks = len(bounds) - 1
     hd = 0.5 * dt_prev
+    use_nodal = nodal_weight != 0.0
+    xf = x.reshape(x.size)
+    vf = v.reshape(v.size)
     for c in prange(n_chunks):
-        fb = force_buf[c]
+        fbf = force_buf[c].reshape(force_buf.shape[1] * 3)   # flat views: index 3 n + k
         S = np.zeros(N_ROWS * BLOCK)
-        S[R_MASK * BLOCK:(R_MASK + 1) * BLOCK] = 1.0
+        node = np.zeros(4 * BLOCK, np.uintp)
+        last = bounds[c + 1] - 1
         w_int = 0.0
         w_pl = 0.0
         w_visc = 0.0
         min_dt = np.inf
         min_ratio = np.inf
         for b0 in range(bounds[c], bounds[c + 1], BLOCK):
-            nb = min(BLOCK, bounds[c + 1] - b0)
-            # gather (indirect loads). Lanes past the end of the chunk (its last block only)
-            # repeat the block's first tet and are masked out of the sums and the scatter.
-            if nb < BLOCK:
-                for lane in range(nb, BLOCK):
-                    S[R_MASK * BLOCK + lane] = 0.0
+            # ---- gather (indirect loads)
             for lane in range(BLOCK):
-                e = b0 + lane if lane < nb else b0
-                n0, n1, n2, n3 = tets[e, 0], tets[e, 1], tets[e, 2], tets[e, 3]
-                for k in range(3):
-                    S[(R_X + k) * BLOCK + lane] = x[n0, k]
-                    S[(R_X + 3 + k) * BLOCK + lane] = x[n1, k]
-                    S[(R_X + 6 + k) * BLOCK + lane] = x[n2, k]
-                    S[(R_X + 9 + k) * BLOCK + lane] = x[n3, k]
-                    S[(R_V + k) * BLOCK + lane] = v[n0, k]
-                    S[(R_V + 3 + k) * BLOCK + lane] = v[n1, k]
-                    S[(R_V + 6 + k) * BLOCK + lane] = v[n2, k]
-                    S[(R_V + 9 + k) * BLOCK + lane] = v[n3, k]
+                S[R_MASK * BLOCK + lane] = 1.0 if b0 + lane <= last else 0.0
+                e = np.uintp(min(b0 + lane, last))
+                n0 = np.uintp(tets[e, 0])
+                n1 = np.uintp(tets[e, 1])
+                n2 = np.uintp(tets[e, 2])
+                n3 = np.uintp(tets[e, 3])
+                node[lane] = n0
+                node[BLOCK + lane] = n1
+                node[2 * BLOCK + lane] = n2
+                node[3 * BLOCK + lane] = n3
+                i0 = n0 * THREE
+                i1 = n1 * THREE
+                i2 = n2 * THREE
+                i3 = n3 * THREE
+                S[(R_X + 0) * BLOCK + lane] = xf[i0]
+                S[(R_X + 1) * BLOCK + lane] = xf[i0 + ONE]
+                S[(R_X + 2) * BLOCK + lane] = xf[i0 + TWO]
+                S[(R_X + 3) * BLOCK + lane] = xf[i1]
+                S[(R_X + 4) * BLOCK + lane] = xf[i1 + ONE]
+                S[(R_X + 5) * BLOCK + lane] = xf[i1 + TWO]
+                S[(R_X + 6) * BLOCK + lane] = xf[i2]
+                S[(R_X + 7) * BLOCK + lane] = xf[i2 + ONE]
+                S[(R_X + 8) * BLOCK + lane] = xf[i2 + TWO]
+                S[(R_X + 9) * BLOCK + lane] = xf[i3]
+                S[(R_X + 10) * BLOCK + lane] = xf[i3 + ONE]
+                S[(R_X + 11) * BLOCK + lane] = xf[i3 + TWO]
+                S[(R_V + 0) * BLOCK + lane] = vf[i0]
+                S[(R_V + 1) * BLOCK + lane] = vf[i0 + ONE]
+                S[(R_V + 2) * BLOCK + lane] = vf[i0 + TWO]
+                S[(R_V + 3) * BLOCK + lane] = vf[i1]
+                S[(R_V + 4) * BLOCK + lane] = vf[i1 + ONE]
+                S[(R_V + 5) * BLOCK + lane] = vf[i1 + TWO]
+                S[(R_V + 6) * BLOCK + lane] = vf[i2]
+                S[(R_V + 7) * BLOCK + lane] = vf[i2 + ONE]
+                S[(R_V + 8) * BLOCK + lane] = vf[i2 + TWO]
+                S[(R_V + 9) * BLOCK + lane] = vf[i3]
+                S[(R_V + 10) * BLOCK + lane] = vf[i3 + ONE]
+                S[(R_V + 11) * BLOCK + lane] = vf[i3 + TWO]
                 for k in range(6):
                     S[(R_SIG + k) * BLOCK + lane] = stress[k, e]
                 S[R_EP * BLOCK + lane] = eps_p[e]
                 S[R_VOL0 * BLOCK + lane] = vol0[e]
-            if nodal_weight != 0.0:
-                for lane in range(BLOCK):
-                    e = b0 + lane if lane < nb else b0
-                    S[R_PN * BLOCK + lane] = 0.25 * (p_nodal[tets[e, 0]] + p_nodal[tets[e, 1]]
-                                                     + p_nodal[tets[e, 2]] + p_nodal[tets[e, 3]])
-            # branch-free element math over the block (vectorised, see element_block)
+                if use_nodal:
+                    S[R_PN * BLOCK + lane] = 0.25 * (p_nodal[n0] + p_nodal[n1] + p_nodal[n2]
+                                                     + p_nodal[n3])
+                else:
+                    S[R_PN * BLOCK + lane] = 0.0
+            # ---- branch-free element math over the lanes (vectorised, see element_block)
             dw_int, dw_pl, dw_visc = element_block(S, hd, dt_prev, K, G, rho, yield_stress,
                                                    hardening, q1, q2, nodal_weight)
             w_int += dw_int
             w_pl += dw_pl
             w_visc += dw_visc
-            # store the state, reduce min dt / volume ratio, scatter-add the forces into this
-            # chunk's buffer (no other thread writes it)
-            for lane in range(nb):
-                e = b0 + lane
+            # ---- store the state, reduce min dt / volume ratio, scatter-add the forces into
+            # this chunk's buffer (no other thread writes it)
+            for lane in range(BLOCK):
+                e = np.uintp(min(b0 + lane, last))
                 for k in range(6):
                     stress[k, e] = S[(R_SIG + k) * BLOCK + lane]
                 eps_p[e] = S[R_EP * BLOCK + lane]
                 min_dt = min(min_dt, S[R_DT * BLOCK + lane])
                 min_ratio = min(min_ratio, S[R_RATIO * BLOCK + lane])
-                n0, n1, n2, n3 = tets[e, 0], tets[e, 1], tets[e, 2], tets[e, 3]
-                for k in range(3):
-                    fb[n0, k] += S[(R_F + k) * BLOCK + lane]
-                    fb[n1, k] += S[(R_F + 3 + k) * BLOCK + lane]
-                    fb[n2, k] += S[(R_F + 6 + k) * BLOCK + lane]
-                    fb[n3, k] += S[(R_F + 9 + k) * BLOCK + lane]
+                for a in range(4):
+                    na = node[a * BLOCK + lane] * THREE
+                    fbf[na] += S[(R_F + 3 * a) * BLOCK + lane]
+                    fbf[na + ONE] += S[(R_F + 3 * a + 1) * BLOCK + lane]
+                    fbf[na + TWO] += S[(R_F + 3 * a + 2) * BLOCK + lane]
         out[c, OUT_INTERNAL_WORK] = w_int
         out[c, OUT_PLASTIC_WORK] = w_pl
         out[c, OUT_VISCOUS_WORK] = w_visc
@@ -492,20 +528,29 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
 
 @njit(parallel=True, **KERNEL_OPTIONS)
 def volume_pass(x, tets, vol_buf, bounds):
-    """Scatter a quarter of each current tet volume to its nodes (nodal-averaged pressure)."""
+    """Scatter a quarter of each current tet volume to its nodes (nodal-averaged pressure).
+    Unsigned indices and a flat view of x, as in element_pass."""
+    xf = x.reshape(x.size)
     for c in prange(len(bounds) - 1):
         vb = vol_buf[c]
-        for e in range(bounds[c], bounds[c + 1]):
-            n0, n1, n2, n3 = tets[e, 0], tets[e, 1], tets[e, 2], tets[e, 3]
-            ax = x[n1, 0] - x[n0, 0]
-            ay = x[n1, 1] - x[n0, 1]
-            az = x[n1, 2] - x[n0, 2]
-            bx = x[n2, 0] - x[n0, 0]
-            by = x[n2, 1] - x[n0, 1]
-            bz = x[n2, 2] - x[n0, 2]
-            cx = x[n3, 0] - x[n0, 0]
-            cy = x[n3, 1] - x[n0, 1]
-            cz = x[n3, 2] - x[n0, 2]
+        for e in range(np.uintp(bounds[c]), np.uintp(bounds[c + 1])):
+            n0 = np.uintp(tets[e, 0])
+            n1 = np.uintp(tets[e, 1])
+            n2 = np.uintp(tets[e, 2])
+            n3 = np.uintp(tets[e, 3])
+            i0 = n0 * THREE
+            i1 = n1 * THREE
+            i2 = n2 * THREE
+            i3 = n3 * THREE
+            ax = xf[i1] - xf[i0]
+            ay = xf[i1 + ONE] - xf[i0 + ONE]
+            az = xf[i1 + TWO] - xf[i0 + TWO]
+            bx = xf[i2] - xf[i0]
+            by = xf[i2 + ONE] - xf[i0 + ONE]
+            bz = xf[i2 + TWO] - xf[i0 + TWO]
+            cx = xf[i3] - xf[i0]
+            cy = xf[i3 + ONE] - xf[i0 + ONE]
+            cz = xf[i3 + TWO] - xf[i0 + TWO]
             quarter = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz)
                        + az * (bx * cy - by * cx)) / 24.0
             vb[n0] += quarter

@@ -219,6 +219,9 @@ class FemSolver:
         self.fem = fem
         self.force_terms = list(force_terms)
         self.tets = np.ascontiguousarray(mesh.tets, dtype=np.int64)
+        # the kernels read the connectivity as int32 where it fits: half the index traffic of
+        # the element pass, the one array it streams besides the element state
+        self.kernel_tets = self.tets.astype(np.int32) if len(mesh.nodes) < 2**31 else self.tets
         self.tet_body = np.asarray(getattr(mesh, "tet_body", np.zeros(len(self.tets), np.int32)))
         x0 = np.ascontiguousarray(mesh.nodes, dtype=np.float64)
         self.vol0 = el.tet_volumes(x0, self.tets)
@@ -322,9 +325,9 @@ class FemSolver:
     def _step(self):
         s, mat, fem = self.state, self.material, self.fem
         if self.nodal_weight:
-            el.volume_pass(s.x, self.tets, self.vol_buf, self.tet_bounds)
+            el.volume_pass(s.x, self.kernel_tets, self.vol_buf, self.tet_bounds)
             el.nodal_pressure(self.vol_buf, self.nodal_vol0, mat.bulk_modulus, self.p_nodal)
-        el.element_pass(s.x, s.v, self.tets, self.vol0, s.stress, s.eps_p, self.p_nodal,
+        el.element_pass(s.x, s.v, self.kernel_tets, self.vol0, s.stress, s.eps_p, self.p_nodal,
                         self.nodal_weight, s.dt, mat.bulk_modulus, mat.shear_modulus,
                         mat.density, mat.yield_stress, mat.hardening,
                         fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic,

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .element import KERNEL_OPTIONS
+from .element import KERNEL_OPTIONS, THREE
 
 N_WALLS = 6
 #: columns of the per-chunk output of :func:`nodal_update`: 6 wall forces, kinetic energy, work
@@ -115,6 +115,16 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
     dt_node = 0.5 * (dt_prev + dt_next)
     inv_dt_next = 1.0 / dt_next
     force_scale = 1.0 / (dt_next * dt_node)
+    # flat views indexed 3 i + k with unsigned indices (numba wraps negative signed indices
+    # around, an extra three instructions per access)
+    xf = x.reshape(x.size)
+    vf = v.reshape(v.size)
+    fef = f_extra.reshape(f_extra.size)
+    fbf = force_buf.reshape(n_buf, force_buf.shape[1] * 3)
+    lo0, lo1, lo2 = wall_lo[0], wall_lo[1], wall_lo[2]
+    hi0, hi1, hi2 = wall_hi[0], wall_hi[1], wall_hi[2]
+    on_lo0, on_lo1, on_lo2 = wall_on[0], wall_on[2], wall_on[4]
+    on_hi0, on_hi1, on_hi2 = wall_on[1], wall_on[3], wall_on[5]
     for c in prange(n_chunks):
         f_lo0 = 0.0
         f_lo1 = 0.0
@@ -124,23 +134,27 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
         f_hi2 = 0.0
         kinetic = 0.0
         extra_work = 0.0
-        for i in range(bounds[c], bounds[c + 1]):
+        for i in range(np.uintp(bounds[c]), np.uintp(bounds[c + 1])):
             m = mass[i]
             inv_m = 1.0 / m
             for k in range(3):
+                j = i * THREE + np.uintp(k)
                 f = 0.0
                 for b in range(n_buf):
-                    f += force_buf[b, i, k]
-                    force_buf[b, i, k] = 0.0
-                fe = 0.0
-                if use_extra:
-                    fe = f_extra[i, k]
+                    f += fbf[b, j]
+                    fbf[b, j] = 0.0
+                fe = fef[j] if use_extra else 0.0
                 f += fe
-                v_old = v[i, k]
+                v_old = vf[j]
                 v_new = v_old + dt_node * f * inv_m
-                x_new = x[i, k] + dt_next * v_new
-                pen_lo = max(wall_lo[k] - x_new, 0.0) * wall_on[2 * k]
-                pen_hi = max(x_new - wall_hi[k], 0.0) * wall_on[2 * k + 1]
+                x_new = xf[j] + dt_next * v_new
+                # k is a constant once LLVM unrolls this loop: the selects fold away
+                lo = lo0 if k == 0 else (lo1 if k == 1 else lo2)
+                hi = hi0 if k == 0 else (hi1 if k == 1 else hi2)
+                on_lo = on_lo0 if k == 0 else (on_lo1 if k == 1 else on_lo2)
+                on_hi = on_hi0 if k == 0 else (on_hi1 if k == 1 else on_hi2)
+                pen_lo = max(lo - x_new, 0.0) * on_lo
+                pen_hi = max(x_new - hi, 0.0) * on_hi
                 shift = pen_lo - pen_hi
                 x_new += shift
                 v_new += shift * inv_dt_next
@@ -155,8 +169,8 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
                     f_hi2 += m * pen_hi
                 kinetic += 0.5 * m * v_new * v_new
                 extra_work += fe * 0.5 * (v_old + v_new) * dt_node
-                x[i, k] = x_new
-                v[i, k] = v_new
+                xf[j] = x_new
+                vf[j] = v_new
         out[c, 0] = f_lo0 * force_scale
         out[c, 1] = f_hi0 * force_scale
         out[c, 2] = f_lo1 * force_scale
