@@ -440,7 +440,7 @@ def test_from_mesh_with_the_config_defaults():
     st = contact.stats()
     assert st.contact_nodes == 9 + 9 and st.body_pairs == 1
     np.testing.assert_allclose(f[node_body == 0].sum(axis=0)[2],
-                               -18 * face_stiffness(nodes, tets, tris, 37.7e9)[0] * 0.1 * h,
+                               -18 * face_stiffness(nodes, tets, tris, 37.7e9, cfg.penalty_scale)[0] * 0.1 * h,
                                rtol=1e-9)
 
 

@@ -253,6 +253,17 @@ def _link(i, c, cell, head, nxt, prv):
 # Prediction and the event loop
 # --------------------------------------------------------------------------------------------
 
+@njit(cache=True, inline="always")
+def _wrap_cell(g, nc):
+    """Neighbour cell index g (may be -1 or nc) wrapped into the periodic grid, and the shift
+    (in box lengths, -1, 0 or 1) that carries its spheres to the minimum image."""
+    if g < 0:
+        return g + nc, -1.0
+    if g >= nc:
+        return g - nc, 1.0
+    return g, 0.0
+
+
 @njit(cache=True, error_model="numpy")
 def predict(i, t, x, v, tloc, rad0, grow, cell, head, nxt, nc, pred_count, traj_count,
             ht, hi, hj, hci, hcj, size):
@@ -298,32 +309,11 @@ def predict(i, t, x, v, tloc, rad0, grow, cell, head, nxt, nc, pred_count, traj_
             partner = -1 - d
 
     for ox in range(-1, 2):
-        gx = cx + ox
-        sx = 0.0
-        if gx < 0:
-            gx += nc
-            sx = -1.0
-        elif gx >= nc:
-            gx -= nc
-            sx = 1.0
+        gx, sx = _wrap_cell(cx + ox, nc)
         for oy in range(-1, 2):
-            gy = cy + oy
-            sy = 0.0
-            if gy < 0:
-                gy += nc
-                sy = -1.0
-            elif gy >= nc:
-                gy -= nc
-                sy = 1.0
+            gy, sy = _wrap_cell(cy + oy, nc)
             for oz in range(-1, 2):
-                gz = cz + oz
-                sz = 0.0
-                if gz < 0:
-                    gz += nc
-                    sz = -1.0
-                elif gz >= nc:
-                    gz -= nc
-                    sz = 1.0
+                gz, sz = _wrap_cell(cz + oz, nc)
                 k = head[(gx * nc + gy) * nc + gz]
                 while k >= 0:
                     if k != i:
@@ -510,32 +500,11 @@ def min_gap(n, x, radii, nc, cell, head, nxt):
         cy = (c // nc) % nc
         cx = c // (nc * nc)
         for ox in range(-1, 2):
-            gx = cx + ox
-            sx = 0.0
-            if gx < 0:
-                gx += nc
-                sx = -1.0
-            elif gx >= nc:
-                gx -= nc
-                sx = 1.0
+            gx, sx = _wrap_cell(cx + ox, nc)
             for oy in range(-1, 2):
-                gy = cy + oy
-                sy = 0.0
-                if gy < 0:
-                    gy += nc
-                    sy = -1.0
-                elif gy >= nc:
-                    gy -= nc
-                    sy = 1.0
+                gy, sy = _wrap_cell(cy + oy, nc)
                 for oz in range(-1, 2):
-                    gz = cz + oz
-                    sz = 0.0
-                    if gz < 0:
-                        gz += nc
-                        sz = -1.0
-                    elif gz >= nc:
-                        gz -= nc
-                        sz = 1.0
+                    gz, sz = _wrap_cell(cz + oz, nc)
                     k = head[(gx * nc + gy) * nc + gz]
                     while k >= 0:
                         if k != i:
@@ -559,32 +528,11 @@ def point_clearance(p0, p1, p2, n, x, radii, nc, cell, head, nxt):
     cz = min(int(p2 * nc), nc - 1)
     best = math.inf
     for ox in range(-1, 2):
-        gx = cx + ox
-        sx = 0.0
-        if gx < 0:
-            gx += nc
-            sx = -1.0
-        elif gx >= nc:
-            gx -= nc
-            sx = 1.0
+        gx, sx = _wrap_cell(cx + ox, nc)
         for oy in range(-1, 2):
-            gy = cy + oy
-            sy = 0.0
-            if gy < 0:
-                gy += nc
-                sy = -1.0
-            elif gy >= nc:
-                gy -= nc
-                sy = 1.0
+            gy, sy = _wrap_cell(cy + oy, nc)
             for oz in range(-1, 2):
-                gz = cz + oz
-                sz = 0.0
-                if gz < 0:
-                    gz += nc
-                    sz = -1.0
-                elif gz >= nc:
-                    gz -= nc
-                    sz = 1.0
+                gz, sz = _wrap_cell(cz + oz, nc)
                 k = head[(gx * nc + gy) * nc + gz]
                 while k >= 0:
                     d0 = x[k, 0] + sx - p0
