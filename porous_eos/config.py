@@ -181,6 +181,10 @@ class SimulationConfig:
         min=0.0, max=10.0, min_exclusive=True)
     unloading_end_pressure: float = spec("an unloading run stops when the pressure falls to this",
                                          "Pa")
+    unloading_end_fraction: float = spec(
+        "... or to this fraction of its pressure at rho_max (rattling grains keep a small "
+        "residual pressure; the fitter continues a branch linearly to zero)", "-",
+        min=0.0, max=0.5)
     checkpoint_seconds: float = spec("wall-clock seconds between checkpoints of the loading run",
                                      "s", min=1.0)
     snapshots: list[float] = spec("bulk densities at which a VTU snapshot is written", "kg/m^3")

@@ -4,7 +4,8 @@ One *loading* run compresses the RVE with rigid walls at a constant strain rate 
 ``simulation.target_density``; on its way it saves the full solver state at every peak density
 ρmax. From each of those checkpoints an independent *unloading* run reverses the walls (at
 ``unloading_rate_factor`` times the loading speed) until the pressure falls to
-``unloading_end_pressure`` (the grains come apart, or the walls leave them).
+``unloading_end_pressure`` or to ``unloading_end_fraction`` of its value at ρmax (the grains come
+apart, or the walls leave them), at the latest when the box is back at its initial size.
 
 Work folder and resume. Everything a long run must not lose lives in a work folder beside the
 output (``<out>.work/``)::
@@ -346,8 +347,14 @@ def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
                               f"{p0:.3g} Pa, not above simulation.unloading_end_pressure; no "
                               "branch to unload")
     # the walls never need to go further out than the initial box
-    solver.run(StopWhen(pressure_at_most=sim.unloading_end_pressure,
+    end_pressure = max(sim.unloading_end_pressure, sim.unloading_end_fraction * p0)
+    solver.run(StopWhen(pressure_at_most=end_pressure,
                         predicate=lambda s: s.density() <= initial_density))
     rows = solver.history.arrays()
-    return to_branch_history(rows, rho_max=rho_max, attrs=dict(
-        kind="unloading", rate_factor=sim.unloading_rate_factor, steps=int(rows["step"][-1])))
+    # While the walls turn round the box still shrinks a little: that part is loading. The
+    # branch starts where the density peaks, and that peak is its rho_max.
+    turn = int(np.argmax(rows["density"]))
+    rows = {name: values[turn:] for name, values in rows.items()}
+    return to_branch_history(rows, rho_max=float(rows["density"][0]), attrs=dict(
+        kind="unloading", rate_factor=sim.unloading_rate_factor, steps=int(rows["step"][-1]),
+        checkpoint_rho_max=rho_max))

@@ -66,7 +66,9 @@ def _cubic_packing(gap=1e-3):
 
 
 def _small_config(**simulation):
-    sim = dict(target_density=2750.0, rho_max=[2000.0, 2750.0], strain_rate=2.0e4)
+    # unloading_end_fraction 0: the branches must come down to zero pressure itself
+    sim = dict(target_density=2750.0, rho_max=[2000.0, 2750.0], strain_rate=2.0e4,
+               unloading_end_fraction=0.0)
     sim.update(simulation)
     return load_config("draft", overrides={
         "mesh": {"elements_per_box": 12, "cache": False, "processes": 1},
@@ -110,7 +112,9 @@ def test_full_closure_gives_the_solid_bulk_response(small_run):
 @PHYSICS_NOT_YET_QUASI_STATIC
 def test_unloading_is_elastic_and_returns_to_zero_pressure(small_run):
     cfg, _, branches = small_run
-    assert [b.rho_max for b in branches.unloading] == [2000.0, 2750.0]
+    for branch, checkpoint in zip(branches.unloading, (2000.0, 2750.0)):
+        # the branch starts at its peak density, a little past the checkpoint (walls turn round)
+        assert checkpoint <= branch.rho_max == branch.density.max() < checkpoint * 1.01
     for branch in branches.unloading:
         assert branch.pressure[0] > 1e6
         assert branch.pressure[-1] <= cfg.simulation.unloading_end_pressure

@@ -8,5 +8,6 @@ simulation:
   unloadings: 8              # the paper's Fig. 7 family
   unloading_rate_factor: 0.5 # unload at half the loading rate
   unloading_end_pressure: 0.0
+  unloading_end_fraction: 0.01   # ... or 1 % of the pressure at rho_max
   checkpoint_seconds: 60.0
   snapshots: []
