@@ -182,12 +182,8 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
     sel = lp.where("extrapolated") | lp.where("measured")
     ax.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, "k:",
             label="AUTODYN extrapolation")
-    ax.set_xlabel("density ρ (kg/m³; SJOBO scaled to the model's solid density)")
-    ax.set_ylabel("pressure P (MPa)")
-    ax.set_title("Loading: model against SJOBO sand (paper Fig. 5)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    written.append(_save(fig, out_dir / "loading.png"))
+    written.append(_finish(fig, ax, "density ρ (kg/m³; SJOBO scaled to the model's solid density)", "pressure P (MPa)", "Loading: model against SJOBO sand (paper Fig. 5)",
+                           out_dir / "loading.png", legend_size=8))
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     ax.plot(model.rho_max, model.sound_speed, "o-", color="C0", label=f"{model.label} c(ρmax)")
@@ -198,25 +194,27 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
         sel = sp.where(kind)
         ax.plot(sp.density[sel] * to_model, sp.value[sel], ls="none",
                 label=f"SJOBO {kind}", **style)
-    ax.set_xlabel("peak previous density ρmax (kg/m³)")
-    ax.set_ylabel("bulk sound speed c (m/s)")
-    ax.set_title("Unloading sound speed (paper Fig. 8)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    written.append(_save(fig, out_dir / "sound_speed.png"))
+    written.append(_finish(fig, ax, "peak previous density ρmax (kg/m³)", "bulk sound speed c (m/s)", "Unloading sound speed (paper Fig. 8)",
+                           out_dir / "sound_speed.png", legend_size=8))
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     ax.plot(model.loading_density, model.loading_pressure / MPA, "k-", label="loading")
     for k, (rho_max, density, pressure) in enumerate(model.unloading):
         ax.plot(density, pressure / MPA, "-", color=f"C{k % 10}",
                 label=f"unloading from {rho_max:.0f} kg/m³")
-    ax.set_xlabel("density ρ (kg/m³)")
-    ax.set_ylabel("pressure P (MPa)")
-    ax.set_title("Unloading from several peak densities (paper Fig. 7)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    written.append(_save(fig, out_dir / "unloading.png"))
+    written.append(_finish(fig, ax, "density ρ (kg/m³)", "pressure P (MPa)", "Unloading from several peak densities (paper Fig. 7)",
+                           out_dir / "unloading.png", legend_size=7))
     return written
+
+
+def _finish(fig, ax, xlabel: str, ylabel: str, title: str, path: Path,
+            legend_size: int = 8) -> Path:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_size)
+    return _save(fig, path)
 
 
 def _save(fig, path: Path) -> Path:
