@@ -169,3 +169,17 @@ def test_extra_force_terms_enter_the_step_and_the_energy_balance():
     # the term's work is what the solver books (as energy taken from 'contact'), and it closes
     assert -e["contact"] == pytest.approx(work_by_pull, rel=0.02)
     assert e["balance_error"] < 0.01
+
+
+def test_boundary_faces_are_outward_and_renumbering_keeps_body_fields():
+    from porous_eos.fem.element import boundary_faces
+
+    mesh = box_tet_mesh(3, 2e-3, jitter=0.1, seed=3)
+    tris = boundary_faces(np.asarray(mesh.tets))
+    a, b, c = (mesh.nodes[tris[:, k]] for k in range(3))
+    # divergence theorem: sum over the boundary of (centroid . n) A / 3 is the enclosed volume
+    enclosed = np.einsum("ij,ij->i", (a + b + c) / 3.0, np.cross(b - a, c - a)).sum() / 6.0
+    assert enclosed == pytest.approx(mesh.volume, rel=1e-12)
+    out, _, _ = renumber_for_locality(mesh)
+    np.testing.assert_array_equal(out.body_shift, mesh.body_shift)
+    np.testing.assert_array_equal(out.body_sphere, mesh.body_sphere)

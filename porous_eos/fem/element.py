@@ -28,6 +28,8 @@ stable step is l / (Q + sqrt(Q^2 + c^2)), Q = Q1 c + Q2 l |tr D| in compression,
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numba import njit, prange
 
@@ -84,7 +86,7 @@ def nodal_volumes(x: np.ndarray, tets: np.ndarray, n_nodes: int) -> np.ndarray:
 def boundary_faces(tets: np.ndarray) -> np.ndarray:
     """Faces used by exactly one tet, outward by the right-hand rule (n_tris, 3)."""
     # face opposite node a, ordered so that its normal points away from node a
-    local = np.array([[1, 3, 2], [0, 2, 3], [0, 3, 1], [0, 1, 2]])
+    local = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
     faces = tets[:, local].reshape(-1, 3)
     key = np.sort(faces, axis=1)
     _, index, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
@@ -157,13 +159,13 @@ def renumber_for_locality(mesh: GrainMesh):
     tets = new_id[mesh.tets]
     centroid = mesh.nodes[mesh.tets].mean(axis=1)
     tet_order = np.argsort(_morton_codes(centroid), kind="stable")
-    out = GrainMesh(
-        nodes=np.ascontiguousarray(mesh.nodes[node_order]),
+    # dataclasses.replace keeps every per-body field (body_sphere, body_shift, ...) as it is
+    out = dataclasses.replace(
+        mesh, nodes=np.ascontiguousarray(mesh.nodes[node_order]),
         tets=np.ascontiguousarray(tets[tet_order]),
         tet_body=mesh.tet_body[tet_order], node_body=mesh.node_body[node_order],
-        surface=new_id[mesh.surface], surface_body=mesh.surface_body,
-        nodal_volume=mesh.nodal_volume[node_order], body_sphere=mesh.body_sphere,
-        box_length=mesh.box_length, quality=dict(mesh.quality))
+        surface=new_id[mesh.surface], nodal_volume=mesh.nodal_volume[node_order],
+        quality=dict(mesh.quality))
     return out, node_order, tet_order
 
 
