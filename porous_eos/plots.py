@@ -22,11 +22,24 @@ from .io import atomic_path  # noqa: E402
 MPA = 1e6
 
 
-def _save(fig, path: Path) -> Path:
+def save_png(fig, path, dpi: int = 130) -> Path:
+    """Write the figure as PNG atomically (never a half-written file) and close it."""
+    path = Path(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight")
+        fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def finish_figure(fig, ax, xlabel: str, ylabel: str, title: str, path, *,
+                  legend_size: int = 8, legend_loc: str = "best", dpi: int = 130) -> Path:
+    """Labels (with units), title, legend and grid of a one-axes figure; then save_png."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=legend_size, loc=legend_loc)
+    ax.grid(alpha=0.3)
+    return save_png(fig, path, dpi)
 
 
 def plot_loading_unloading(eos, path) -> Path:
@@ -51,12 +64,9 @@ def plot_loading_unloading(eos, path) -> Path:
         t.last_simulated_density))) / MPA
     ax.set_ylim(0, 1.1 * top)
     ax.set_xlim(t.initial_density - 20, t.last_simulated_density + 40)
-    ax.set_xlabel("density ρ (kg/m$^3$)")
-    ax.set_ylabel("pressure P (MPa)")
-    ax.set_title("Loading and unloading branches (cf. paper Fig. 7)")
-    ax.legend(fontsize=7, loc="upper left")
-    ax.grid(alpha=0.3)
-    return _save(fig, Path(path))
+    return finish_figure(fig, ax, "density ρ (kg/m$^3$)", "pressure P (MPa)",
+                         "Loading and unloading branches (cf. paper Fig. 7)", path,
+                         legend_size=7, legend_loc="upper left")
 
 
 def plot_sound_speed(eos, path) -> Path:
@@ -71,12 +81,10 @@ def plot_sound_speed(eos, path) -> Path:
             label=f"{len(t.c_knot_density)}-point table")
     ax.axhline(t.solid_sound_speed, color="0.5", ls=":", lw=1,
                label=f"solid c$_s$ = √(K/ρ$_s$) = {t.solid_sound_speed:.0f} m/s")
-    ax.set_xlabel("peak density ρ$_{max}$ (kg/m$^3$)")
-    ax.set_ylabel("bulk sound speed c (m/s)")
-    ax.set_title("Sound speed at the start of unloading (cf. paper Fig. 8)")
-    ax.legend(fontsize=8, loc="upper left")
-    ax.grid(alpha=0.3)
-    return _save(fig, Path(path))
+    return finish_figure(fig, ax, "peak density ρ$_{max}$ (kg/m$^3$)",
+                         "bulk sound speed c (m/s)",
+                         "Sound speed at the start of unloading (cf. paper Fig. 8)", path,
+                         legend_loc="upper left")
 
 
 def plot_energy_balance(eos, path) -> Path:
@@ -103,7 +111,7 @@ def plot_energy_balance(eos, path) -> Path:
     ax.set_xlabel("time t (µs)")
     ax.set_ylabel("energy (kJ)")
     ax.grid(alpha=0.3)
-    return _save(fig, Path(path))
+    return save_png(fig, path)
 
 
 def plot_eos_file(eos, out_dir) -> list[Path]:

@@ -153,8 +153,8 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
         out[f"sound_speed_rel_error{convention}"] = _keyed(sp.density[meas], errors[meas])
         out[f"sound_speed_rel_error_extrapolated{convention}"] = _keyed(sp.density[~meas],
                                                                         errors[~meas])
-    out["loading_rms_range_kg_m3"] = [float(data.loading.density[data.loading.where("measured")].min()),
-                                      float(data.loading.density[data.loading.where("measured")].max())]
+    measured = data.loading.density[data.loading.where("measured")]
+    out["loading_rms_range_kg_m3"] = [float(measured.min()), float(measured.max())]
     out["notes"] = ("errors are fractions; null = the SJOBO density lies outside the model's "
                     "simulated range (a model is never extrapolated)")
     return out
@@ -162,8 +162,8 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
 
 def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
     """loading.png (Fig. 5), sound_speed.png (Fig. 8), unloading.png (Fig. 7)."""
-    import matplotlib
-    matplotlib.use("Agg")
+    from porous_eos.plots import finish_figure  # first: it selects the Agg backend
+
     import matplotlib.pyplot as plt
 
     data = data or load_sjobo()
@@ -182,8 +182,10 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
     sel = lp.where("extrapolated") | lp.where("measured")
     ax.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, "k:",
             label="AUTODYN extrapolation")
-    written.append(_finish(fig, ax, "density ρ (kg/m³; SJOBO scaled to the model's solid density)", "pressure P (MPa)", "Loading: model against SJOBO sand (paper Fig. 5)",
-                           out_dir / "loading.png", legend_size=8))
+    written.append(finish_figure(
+        fig, ax, "density ρ (kg/m³; SJOBO scaled to the model's solid density)",
+        "pressure P (MPa)", "Loading: model against SJOBO sand (paper Fig. 5)",
+        out_dir / "loading.png", legend_size=8, dpi=120))
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     ax.plot(model.rho_max, model.sound_speed, "o-", color="C0", label=f"{model.label} c(ρmax)")
@@ -194,37 +196,21 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
         sel = sp.where(kind)
         ax.plot(sp.density[sel] * to_model, sp.value[sel], ls="none",
                 label=f"SJOBO {kind}", **style)
-    written.append(_finish(fig, ax, "peak previous density ρmax (kg/m³)", "bulk sound speed c (m/s)", "Unloading sound speed (paper Fig. 8)",
-                           out_dir / "sound_speed.png", legend_size=8))
+    written.append(finish_figure(
+        fig, ax, "peak previous density ρmax (kg/m³)",
+        "bulk sound speed c (m/s)", "Unloading sound speed (paper Fig. 8)",
+        out_dir / "sound_speed.png", legend_size=8, dpi=120))
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     ax.plot(model.loading_density, model.loading_pressure / MPA, "k-", label="loading")
     for k, (rho_max, density, pressure) in enumerate(model.unloading):
         ax.plot(density, pressure / MPA, "-", color=f"C{k % 10}",
                 label=f"unloading from {rho_max:.0f} kg/m³")
-    written.append(_finish(fig, ax, "density ρ (kg/m³)", "pressure P (MPa)", "Unloading from several peak densities (paper Fig. 7)",
-                           out_dir / "unloading.png", legend_size=7))
+    written.append(finish_figure(
+        fig, ax, "density ρ (kg/m³)",
+        "pressure P (MPa)", "Unloading from several peak densities (paper Fig. 7)",
+        out_dir / "unloading.png", legend_size=7, dpi=120))
     return written
-
-
-def _finish(fig, ax, xlabel: str, ylabel: str, title: str, path: Path,
-            legend_size: int = 8) -> Path:
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=legend_size)
-    return _save(fig, path)
-
-
-def _save(fig, path: Path) -> Path:
-    from porous_eos.io import atomic_path
-    import matplotlib.pyplot as plt
-
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png")
-    plt.close(fig)
-    return path
 
 
 def write_report(model: ModelEos, out_dir: Path) -> dict:
