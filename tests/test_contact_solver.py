@@ -201,3 +201,35 @@ def test_elastic_impact_of_two_spheres_conserves_energy():
     upper = mesh.node_body == 1
     assert (m * vz)[upper].sum() > 0                    # the upper ball bounced back up
     assert recorder.deepest < 0.05 * contact.element_size
+
+
+def test_coherence_skip_gives_exactly_the_forces_of_evaluating_every_record():
+    """A small RVE loaded past first contact: the contact forces with the coherence skip (records
+    known to be clear are not evaluated) equal, bit for bit, those of evaluating every record
+    every step, while the skip leaves most records unevaluated."""
+    from porous_eos import simulate as sm
+    from porous_eos.meshing import mesh_packing
+    from porous_eos.packing import pack
+
+    cfg = load_config("draft", overrides={"packing": {"grains": 12}, "mesh": {
+        "elements_per_box": 8, "cache": False}, "simulation": {"strain_rate": 5e4}})
+    mesh = mesh_packing(pack(cfg.packing), cfg.mesh)
+    material = Material.from_config(cfg.material)
+    lo, hi = sm._solid_wall_box(mesh)
+    solvers = []
+    for skip in (True, False):
+        solver = sm._new_solver(mesh, cfg, material,
+                                sm.wall_programme(cfg.simulation, mesh.box_length), lo, hi)
+        solver.force_terms[0].coherence_skip = skip
+        solvers.append(solver)
+    skipped = evaluated = 0
+    for _ in range(12):
+        for solver in solvers:
+            solver.run(StopWhen(steps=100))
+        fast, full = (s.force_terms[0] for s in solvers)
+        skipped += int(np.sum(fast.travel < fast.run_clear_until))
+        evaluated += len(fast.run_clear_until)
+        assert np.array_equal(solvers[0].state.x, solvers[1].state.x)
+        assert np.array_equal(fast.run_active, full.run_active)
+    assert fast.records > 0, "the run must reach contact for the comparison to mean anything"
+    assert skipped > 0.3 * evaluated

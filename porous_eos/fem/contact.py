@@ -52,6 +52,15 @@ tests compare against):
   until some surface node has moved more than margin/2 since the build: a node and a face then
   moved by at most margin together, so no pair within ``reach`` can be missed. O(N) in surface
   nodes.
+* **Coherence skip.** A record (surface node x other body) found *outside* that body at clearance
+  g (its distance to the body's nearest candidate face; g - reach when it lies inside beyond
+  reach) cannot come into contact before the node and the face have moved g relative to each
+  other. The contact sums, over its calls, the largest displacement of any surface node in each
+  call, S; node and face together move at most 2 dS, so a record found clear at S_r is skipped
+  (kept inactive) while 2 (S - S_r) < g. The forces are exactly those of evaluating every record
+  every step (tests/test_contact.py compares the two over a dynamic run); in a loaded RVE most
+  records are near but apart, and the narrow phase, 2.6x the element pass on a 12-grain RVE at
+  h = L/12 before, evaluates only those that might touch.
 * **Statistics.** Contacting nodes: distinct surface nodes in contact with at least one body.
   Body pairs: distinct unordered (A, B) with a contact in either pass. Contact area: the sum
   over contacting nodes of their tributary area (a third of each adjacent surface triangle),
@@ -294,6 +303,28 @@ def max_sq_displacement(x, x_ref, snodes):
 
 
 @njit(cache=True, error_model="numpy")
+def surface_travel(x, x_ref, x_last, snodes):
+    """(largest squared displacement of a surface node since the reference positions, largest
+    displacement since x_last); x_last is updated to x. One serial pass (as above)."""
+    m_ref = 0.0
+    m_last = 0.0
+    for s in range(snodes.shape[0]):
+        node = snodes[s]
+        dx = x[node, 0] - x_ref[s, 0]
+        dy = x[node, 1] - x_ref[s, 1]
+        dz = x[node, 2] - x_ref[s, 2]
+        m_ref = max(m_ref, dx * dx + dy * dy + dz * dz)
+        dx = x[node, 0] - x_last[s, 0]
+        dy = x[node, 1] - x_last[s, 1]
+        dz = x[node, 2] - x_last[s, 2]
+        m_last = max(m_last, dx * dx + dy * dy + dz * dz)
+        x_last[s, 0] = x[node, 0]
+        x_last[s, 1] = x[node, 1]
+        x_last[s, 2] = x[node, 2]
+    return m_ref, math.sqrt(m_last)
+
+
+@njit(cache=True, error_model="numpy")
 def grid_extent(x, tris, snodes):
     """(largest axis extent of a triangle box, lower corner and upper corner of the surface
     nodes): what sizes the grid."""
@@ -378,15 +409,21 @@ def _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc):
 @njit(cache=True, parallel=True, error_model="numpy")
 def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k_node,
                  node_inv_mass, body_inv_mass_max, cap_coeff, reach2, friction, friction_velocity,
-                 run_active, run_tri, run_w, run_f, run_k, run_energy, run_power):
+                 run_active, run_tri, run_w, run_f, run_k, run_energy, run_power,
+                 travel, run_clear_until):
     """One contact record per run (surface node x other body): whether it is active, the face,
     the weights, the force on the node, the energy and the friction power. Parallel over runs,
     each run writing only its own record: race-free.
 
-    cap_coeff = beta^2 / (2 dt_solid^2) (0 = no stiffness cap)."""
+    cap_coeff = beta^2 / (2 dt_solid^2) (0 = no stiffness cap). travel: S, the summed largest
+    surface-node displacement so far (m); run_clear_until: the S up to which each record is
+    known to stay out of contact (module docstring, coherence skip; -inf = evaluate)."""
     tie_lo = 1.0 - TIE_TOLERANCE
     tie_hi = 1.0 + TIE_TOLERANCE
+    reach = math.sqrt(reach2)
     for r in prange(run_snode.shape[0]):
+        if travel < run_clear_until[r]:
+            continue  # still clear since its last evaluation: inactive, record unchanged
         node = snodes[run_snode[r]]
         px, py, pz = x[node, 0], x[node, 1], x[node, 2]
         best_d2 = np.inf
@@ -404,7 +441,7 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
             qy = wa * x[ia, 1] + wb * x[ib, 1] + wc * x[ic, 1]
             qz = wa * x[ia, 2] + wb * x[ib, 2] + wc * x[ic, 2]
             d2 = (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
-            if d2 > reach2 or d2 > best_d2 * tie_hi:
+            if d2 > best_d2 * tie_hi:
                 continue
             align = _alignment(x, ia, ib, ic, qx - px, qy - py, qz - pz)
             nx, ny, nz, weight = _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc)
@@ -422,6 +459,7 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
         run_active[r] = 0
         run_energy[r] = 0.0
         run_power[r] = 0.0
+        run_clear_until[r] = -np.inf
         if best_t < 0:
             continue
         t = best_t
@@ -429,15 +467,21 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
         qx = bwa * x[ia, 0] + bwb * x[ib, 0] + bwc * x[ic, 0]
         qy = bwa * x[ia, 1] + bwb * x[ib, 1] + bwc * x[ic, 1]
         qz = bwa * x[ia, 2] + bwb * x[ib, 2] + bwc * x[ic, 2]
+        gap = math.sqrt(best_d2)
         if (px - qx) * psx + (py - qy) * psy + (pz - qz) * psz >= 0.0:
-            continue  # in front of the nearest feature of that body: outside it
+            # in front of the nearest feature of that body: outside it, by gap
+            run_clear_until[r] = travel + 0.5 * gap
+            continue
+        if best_d2 > reach2:
+            # behind it deeper than reach: ignored until it comes within reach
+            run_clear_until[r] = travel + 0.5 * (gap - reach)
+            continue
         k = k_node[node]
         if cap_coeff > 0.0:
             k = min(k, cap_coeff / (node_inv_mass[node] + body_inv_mass_max[tri_body[t]]))
         fx, fy, fz = k * (qx - px), k * (qy - py), k * (qz - pz)
         run_energy[r] = 0.5 * k * best_d2
         if friction > 0.0 and best_d2 > 0.0:
-            gap = math.sqrt(best_d2)
             ux, uy, uz = (qx - px) / gap, (qy - py) / gap, (qz - pz) / gap
             vx = v[node, 0] - (bwa * v[ia, 0] + bwb * v[ib, 0] + bwc * v[ic, 0])
             vy = v[node, 1] - (bwa * v[ia, 1] + bwb * v[ib, 1] + bwc * v[ic, 1])
@@ -606,6 +650,10 @@ class GrainContact:
         self.friction_power = 0.0
         self.friction_work = 0.0
         self._x_build = None
+        #: skip records known to be clear (module docstring); False evaluates every record
+        #: every step (the reference the tests compare the skip against)
+        self.coherence_skip = True
+        self.travel = 0.0
 
     @classmethod
     def from_mesh(cls, mesh, node_mass, bulk_modulus, config, *, dt_solid=None, nodes=None):
@@ -660,8 +708,11 @@ class GrainContact:
         self.run_k = np.zeros(n_runs)
         self.run_energy = np.zeros(n_runs)
         self.run_power = np.zeros(n_runs)
+        self.run_clear_until = np.full(n_runs, -np.inf)
         self.snode_area = tributary_areas(x, self.tris, self._snode_index)
         self._x_build = x[self.snodes]
+        self._x_last = self._x_build.copy()
+        self.travel = 0.0
         self.rebuilds += 1
 
     def needs_rebuild(self, x) -> bool:
@@ -680,14 +731,22 @@ class GrainContact:
         is not used (the forces depend on the state only)."""
         x = np.ascontiguousarray(x, dtype=np.float64)
         v = np.ascontiguousarray(v, dtype=np.float64)
-        if self.needs_rebuild(x):
+        if self._x_build is None:
             self.rebuild(x)
+        else:
+            moved2, step = surface_travel(x, self._x_build, self._x_last, self.snodes)
+            if moved2 > (0.5 * self.margin) ** 2:
+                self.rebuild(x)
+            else:
+                self.travel += step
+        if not self.coherence_skip:
+            self.run_clear_until.fill(-np.inf)
         narrow_phase(x, v, self.tris, self.tri_body, self.snodes, self.run_start, self.run_snode,
                      self.cand_tri, self.k_node, self.node_inv_mass, self.body_inv_mass_max,
                      self._cap_coeff,
                      self.reach ** 2, self.friction, self.friction_velocity, self.run_active,
                      self.run_tri, self.run_w, self.run_f, self.run_k, self.run_energy,
-                     self.run_power)
+                     self.run_power, self.travel, self.run_clear_until)
         energy, power, self.records = scatter_forces(
             force, self.tris, self.snodes, self.run_snode, self.run_active, self.run_tri,
             self.run_w, self.run_f, self.run_energy, self.run_power)
