@@ -151,5 +151,36 @@ def header_lines(exporter: Exporter, system: UnitSystem, meta: dict) -> list[str
     return lines
 
 
+def spread_lines(tables, system: UnitSystem) -> list[str]:
+    """Comment text on the realization spread (``porous-eos study realizations``) at the table's
+    knots, in the system's units: one line, or none for tables without a spread."""
+    import numpy as np
+
+    from porous_eos.fit import KNOT_ERROR_FLOOR
+
+    spread = getattr(tables, "spread", None) or {}
+    parts = []
+    for key, what, x_fine, knot_x, knot_y, convert, unit, symbol in (
+            ("loading", "compaction pressure", tables.loading_density,
+             tables.loading_knot_density, tables.loading_knot_pressure, system.pressure,
+             system.pressure_name, "P"),
+            ("sound_speed", "sound speed", tables.c_curve_density, tables.c_knot_density,
+             tables.c_knot_c, system.speed, system.speed_unit, "c")):
+        if key not in spread or len(knot_x) == 0:
+            continue
+        sigma = np.interp(knot_x, x_fine, spread[key])
+        # relative to the value, or to 5 % of the largest value near zero (as the knot errors)
+        scale = np.maximum(np.abs(knot_y), KNOT_ERROR_FLOOR * float(np.max(np.abs(knot_y))))
+        relative = float(np.max(sigma / np.where(scale > 0, scale, 1.0)))
+        parts.append(f"{what} {convert(float(sigma.min())):.3g} to "
+                     f"{convert(float(sigma.max())):.3g} {unit} at the knots (at most "
+                     f"{100 * relative:.3g} % of {symbol})")
+    if not parts:
+        return []
+    n = int(tables.quality.get("realizations", (0, "1"))[0])
+    count = f", {n} realizations" if n else ""
+    return [f"realization spread (1 sigma{count}): " + "; ".join(parts)]
+
+
 # The built-in formats register themselves on import.
 from . import autodyn, csv_table, hdf5, lsdyna  # noqa: E402,F401

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import csv
 
-from . import Exporter, header_lines, register
+from . import Exporter, header_lines, register, spread_lines
 
 
 def _block(writer, fh, name, columns, rows):
@@ -25,7 +25,7 @@ def write(tables, path, system, meta) -> None:
     du, pu, su = system.density_unit, system.pressure_name, system.speed_unit
     d, p, s = system.density, system.pressure, system.speed
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        for text in header_lines(EXPORTER, system, meta):
+        for text in header_lines(EXPORTER, system, meta) + spread_lines(tables, system):
             fh.write(f"# {text}\n")
         fh.write(f"# solid_density [{du}] = {d(tables.solid_density):.9g}\n")
         fh.write(f"# initial_density [{du}] = {d(tables.initial_density):.9g}\n")

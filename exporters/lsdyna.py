@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from . import ExportError, Exporter, header_lines, register
+from . import ExportError, Exporter, header_lines, register, spread_lines
 
 #: Poisson's ratio giving MAT_005's shear modulus G from its unloading bulk modulus (dry sand).
 POISSON_RATIO = 0.3
@@ -109,6 +109,7 @@ def write(tables, path, system, meta) -> None:
 
     lines = ["*KEYWORD"]
     lines += [f"$ {text}" for text in header_lines(EXPORTER, system, meta)]
+    lines += [f"$ {text}" for text in spread_lines(tables, system)]
     lines += [
         f"$ pressure and bulk modulus in {system.pressure_name}, density in "
         f"{system.density_unit}, EV = ln(V/V0) = ln(rho0/rho), rho0 = "

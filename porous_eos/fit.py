@@ -390,6 +390,10 @@ class EosTables:
     surface_rho_max: np.ndarray
     surface_pressure: np.ndarray
     quality: dict = field(default_factory=dict)
+    #: 1-sigma spread over realizations (``porous-eos study realizations``), empty for a single
+    #: build: {"loading": like loading_pressure, "sound_speed": like c_curve_c,
+    #: "unloading": like surface_pressure}; see porous_eos.table and docs/eos_file.md
+    spread: dict = field(default_factory=dict)
 
     @property
     def solid_sound_speed(self) -> float:

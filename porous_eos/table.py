@@ -13,6 +13,10 @@ Schema (documented in ``docs/eos_file.md``; every dataset has a ``units`` attrib
     /table/sound_speed rho_max, c, c_error, c_raw, curve_density, curve_c, knot_density, knot_c
     /table/unloading  density, rho_max, pressure (grid: rows rho_max, columns density),
                       shape_s, shape_f, branch_rho_max, branch_rho_zero
+    /table/<name>/spread  optional (format 1.1): the 1-sigma spread over realizations of
+                      ``porous-eos study realizations``, shaped like loading/pressure,
+                      sound_speed/curve_c, unloading/pressure
+    /study            optional: what a study adds (porous_eos.studies.realizations)
     /quality          one scalar dataset per figure (energy balance, fit and knot errors)
 
 The major version changes when a reader of the old version could misread a new file; a reader
@@ -35,7 +39,7 @@ from .fit import EosTables
 from .io import atomic_h5, open_h5, require_group, write_dataset
 
 FORMAT = "porous-eos"
-FORMAT_VERSION = "1.0"
+FORMAT_VERSION = "1.1"   # 1.1: optional /table/<name>/spread, /study
 SUPPORTED_MAJOR = 1
 
 REQUIRED_GROUPS = ("packing", "mesh", "material", "loading", "unloading", "table/loading",
@@ -63,6 +67,15 @@ _TABLE_DATASETS = (
     ("table/unloading", "branch_rho_max", "branch_rho_max", "kg/m^3"),
     ("table/unloading", "branch_rho_zero", "branch_rho_zero", "kg/m^3"),
 )
+
+# optional 1-sigma spread over realizations: (EosTables.spread key, group, the dataset of that
+# group it goes with, same shape and units)
+SPREAD_DATASETS = (
+    ("loading", "table/loading", "pressure", "Pa"),
+    ("sound_speed", "table/sound_speed", "curve_c", "m/s"),
+    ("unloading", "table/unloading", "pressure", "Pa"),
+)
+SPREAD_STATISTIC = "sample standard deviation (ddof = 1) over the realizations"
 
 # scalar attributes of /table/loading: (EosTables attribute, units)
 _TABLE_SCALARS = (("initial_density", "kg/m^3"), ("solid_density", "kg/m^3"),
@@ -111,6 +124,25 @@ def write_tables_group(root, tables: EosTables) -> None:
         lg.attrs[f"{attr}_units"] = units
     lg.attrs["solid_sound_speed"] = tables.solid_sound_speed
     lg.attrs["solid_sound_speed_units"] = "m/s"
+    _write_spread(root, tables)
+
+
+def _write_spread(root, tables: EosTables) -> None:
+    """``/table/<name>/spread`` for each spread the tables carry (none for a single build)."""
+    unknown = sorted(set(tables.spread) - {key for key, *_ in SPREAD_DATASETS})
+    if unknown:
+        raise ValueError(f"EosTables.spread: unknown table {unknown[0]!r}")  # programming error
+    realizations = tables.quality.get("realizations", (0, "1"))[0]
+    for key, group, companion, units in SPREAD_DATASETS:
+        if key not in tables.spread:
+            continue
+        values = np.asarray(tables.spread[key], dtype=np.float64)
+        g = root[group]
+        if values.shape != g[companion].shape:
+            raise ValueError(f"EosTables.spread[{key!r}]: shape {values.shape} is not that of "
+                             f"/{group}/{companion} {g[companion].shape}")  # programming error
+        write_dataset(g, "spread", values, units, of=companion, statistic=SPREAD_STATISTIC,
+                      realizations=int(realizations))
 
 
 def _write_quality(group, quality: dict) -> None:
@@ -210,7 +242,21 @@ def read_tables_group(root, path) -> EosTables:
         if attr not in lg.attrs:
             raise FileFormatError(f"{path}: /table/loading has no {attr!r} attribute")
         values[attr] = float(lg.attrs[attr])
-    return EosTables(**values)
+    return EosTables(**values, spread=_read_spread(root, path))
+
+
+def _read_spread(root, path) -> dict:
+    spread = {}
+    for key, group, companion, _ in SPREAD_DATASETS:
+        g = root[group]
+        if "spread" not in g:
+            continue
+        values = np.asarray(g["spread"][()], dtype=np.float64)
+        if values.shape != g[companion].shape:
+            raise FileFormatError(f"{path}: /{group}/spread has shape {values.shape}; it must be "
+                                  f"that of /{group}/{companion}, {g[companion].shape}")
+        spread[key] = values
+    return spread
 
 
 def _read_quality(group) -> dict:

@@ -1,0 +1,118 @@
+"""Studies: n realizations (whole builds) one after the other, on the local process pool, and
+through a Dask LocalCluster of as many single-threaded workers.
+
+Prints the model used, the machine's load, each wall time, the pool's speed-up over the serial
+run (the bar: >= 1.7 on 2 cores) and the overhead of the Dask path against the pool; checks that
+the three give the same numbers.
+
+The serial run uses one numba thread per build, as every pool worker does (the speed-up then
+measures how well the pool fills the cores); ``--threaded-serial`` adds a serial run with numba's
+default thread count, what running the builds one after the other with ``build`` gives.
+
+The draft model (20 grains, h = L/16, loaded to 2820 kg/m^3 with 8 unloadings) takes many
+minutes per build on 2 cores; the default here is a smaller one (12 grains, h = L/10, to
+2400 kg/m^3, 2 unloadings: about 10-15 s per build) so that the benchmark takes minutes.
+
+    python benchmarks/bench_studies.py                      # 4 realizations of the small model
+    python benchmarks/bench_studies.py --grains 20 --elements-per-box 16   # draft resolution
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from porous_eos.config import load_config
+from porous_eos.studies.execute import ExecutionSettings, Task, TaskRunner, machine_cores
+from porous_eos.studies.tasks import one_core_per_task
+
+
+def realization_tasks(cfg, n):
+    return [Task(f"realization/seed={cfg.packing.seed + i}",
+                 cfg.replace({"packing": {"seed": cfg.packing.seed + i}}).to_dict(), "build")
+            for i in range(n)]
+
+
+def timed_run(tasks, settings):
+    t0 = time.perf_counter()
+    with TaskRunner(settings, log=lambda *a: None) as runner:
+        outcome = runner.run(tasks)
+    seconds = time.perf_counter() - t0
+    if not outcome.complete:
+        raise SystemExit("\n".join(outcome.missing_lines()))
+    return seconds, outcome
+
+
+def same_numbers(a, b) -> bool:
+    return all(np.array_equal(a.results[k]["tables"]["loading_pressure"],
+                              b.results[k]["tables"]["loading_pressure"]) for k in a.results)
+
+
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {machine_cores()} cores"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=4, help="realizations")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--grains", type=int, default=12)
+    parser.add_argument("--elements-per-box", type=int, default=10)
+    parser.add_argument("--target-density", type=float, default=2400.0)
+    parser.add_argument("--unloadings", type=int, default=2)
+    parser.add_argument("--threaded-serial", action="store_true",
+                        help="also time the serial run with numba's default thread count")
+    args = parser.parse_args()
+
+    cfg = load_config("draft", overrides={
+        "packing": {"grains": args.grains},
+        "mesh": {"elements_per_box": args.elements_per_box, "cache": False},
+        "material": {"yield_stress": 40.0e6, "hardening": 400.0e6},
+        "simulation": {"target_density": args.target_density, "unloadings": args.unloadings,
+                       "strain_rate": 2.0e4}})
+    tasks = realization_tasks(cfg, args.n)
+    print(f"model: {args.n} realizations (seeds {cfg.packing.seed}..{cfg.packing.seed + args.n - 1})"
+          f" of {args.grains} grains, h = L/{args.elements_per_box}, loaded to "
+          f"{args.target_density:g} kg/m^3 at {cfg.simulation.strain_rate:g} 1/s, "
+          f"{args.unloadings} unloadings; sigma_y 40 MPa, beta 400 MPa; no caches")
+    print(f"before: {load()} (a shared machine: other jobs slow every figure below)")
+
+    import numba
+    default_threads = numba.get_num_threads()
+    one_core_per_task()
+    serial_s, serial = timed_run(tasks, ExecutionSettings(workers=1, progress=False))
+    per_build = [r["wall_time_s"] for r in serial.results.values()]
+    print(f"serial (1 numba thread): {serial_s:7.1f} s  (builds {min(per_build):.1f}-"
+          f"{max(per_build):.1f} s)   [{load()}]")
+
+    pool_s, pool = timed_run(tasks, ExecutionSettings(workers=args.workers, progress=False))
+    print(f"pool of {args.workers} processes:      {pool_s:7.1f} s  speed-up "
+          f"{serial_s / pool_s:.2f}x (bar 1.7x); same numbers: {same_numbers(serial, pool)}"
+          f"   [{load()}]")
+
+    from dask.distributed import LocalCluster
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        start_s = time.perf_counter() - t0
+        dask_s, dask = timed_run(tasks, ExecutionSettings(
+            workers=args.workers, scheduler=cluster.scheduler_address, progress=False))
+    print(f"Dask LocalCluster ({args.workers} workers x 1 thread): {dask_s:7.1f} s  "
+          f"(+ {start_s:.1f} s to start the cluster); overhead against the pool "
+          f"{dask_s - pool_s:+.1f} s ({(dask_s - pool_s) / pool_s:+.1%}), with the start "
+          f"{dask_s + start_s - pool_s:+.1f} s; same numbers: {same_numbers(serial, dask)}"
+          f"   [{load()}]")
+
+    if args.threaded_serial:
+        numba.set_num_threads(default_threads)
+        threaded_s, threaded = timed_run(tasks, ExecutionSettings(workers=1, progress=False))
+        print(f"serial ({default_threads} numba threads): {threaded_s:7.1f} s  pool speed-up "
+              f"over it {threaded_s / pool_s:.2f}x   [{load()}]")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,129 @@
+"""The result cache of a study: one HDF5 file per finished task, keyed by a hash of what it ran.
+
+A task's result is a tree of plain values (dicts, lists, arrays, numbers, strings, None); it is
+stored as nested HDF5 groups (one dataset per leaf) so that a cache file can be inspected with
+any HDF5 tool and loading it never runs code (unlike a pickle from a shared folder).
+
+The key is SHA-256 of (task kind, package version, resolved config). Keys of the config that only
+say *how* a task runs, not *what* it computes, are left out so that changing them keeps the
+cache: :data:`EXECUTION_ONLY_KEYS`.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..io import atomic_h5
+
+#: Config keys that do not change a task's result: the mesher's worker count and mesh cache, the
+#: loading run's checkpoint interval (a resumed run is bit for bit the same).
+EXECUTION_ONLY_KEYS = (("mesh", "processes"), ("mesh", "cache"), ("mesh", "cache_dir"),
+                       ("simulation", "checkpoint_seconds"))
+
+CACHE_FORMAT = "porous-eos-study-cache"
+
+
+def task_key(kind: str, config: dict) -> str:
+    """Hash of the task kind, the package version and the result-relevant config."""
+    from .. import __version__
+    relevant = copy.deepcopy(config)
+    for section, key in EXECUTION_ONLY_KEYS:
+        relevant.get(section, {}).pop(key, None)
+    text = json.dumps({"kind": kind, "version": __version__, "config": relevant},
+                      sort_keys=True, default=float)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+# ---- nested values <-> HDF5 -------------------------------------------------------------------
+
+def write_tree(parent: h5py.Group, name: str, value) -> None:
+    """Store ``value`` (dict / list / tuple / array / number / str / None) under ``name``."""
+    if isinstance(value, dict):
+        group = parent.create_group(name, track_order=True)
+        group.attrs["node"] = "dict"
+        for key, item in value.items():
+            write_tree(group, str(key), item)
+    elif isinstance(value, (list, tuple)):
+        group = parent.create_group(name)
+        group.attrs["node"] = "tuple" if isinstance(value, tuple) else "list"
+        for i, item in enumerate(value):
+            write_tree(group, str(i), item)
+    elif value is None:
+        parent.create_dataset(name, data=h5py.Empty("f8")).attrs["node"] = "none"
+    elif isinstance(value, str):
+        parent.create_dataset(name, data=value).attrs["node"] = "str"
+    elif isinstance(value, (bool, np.bool_)):
+        parent.create_dataset(name, data=bool(value)).attrs["node"] = "bool"
+    elif isinstance(value, (int, np.integer)):
+        parent.create_dataset(name, data=int(value)).attrs["node"] = "int"
+    elif isinstance(value, (float, np.floating)):
+        parent.create_dataset(name, data=float(value)).attrs["node"] = "float"
+    else:
+        parent.create_dataset(name, data=np.asarray(value)).attrs["node"] = "array"
+
+
+def read_tree(node):
+    kind = node.attrs.get("node", "array")
+    if kind == "dict":
+        return {key: read_tree(node[key]) for key in node}
+    if kind in ("list", "tuple"):
+        items = [read_tree(node[str(i)]) for i in range(len(node))]
+        return tuple(items) if kind == "tuple" else items
+    if kind == "none":
+        return None
+    value = node[()]
+    if kind == "str":
+        return value.decode() if isinstance(value, bytes) else str(value)
+    if kind == "bool":
+        return bool(value)
+    if kind == "int":
+        return int(value)
+    if kind == "float":
+        return float(value)
+    return np.asarray(value)
+
+
+class ResultCache:
+    """Finished task results under ``folder`` (None: no cache, every lookup misses)."""
+
+    def __init__(self, folder: str | Path | None):
+        self.folder = Path(folder).expanduser() if folder else None
+
+    def _file(self, key: str) -> Path:
+        return self.folder / f"task-{key[:40]}.h5"
+
+    def get(self, key: str):
+        """The stored result, or None (no cache, not there, unreadable, another key)."""
+        if self.folder is None:
+            return None
+        path = self._file(key)
+        if not path.exists():
+            return None
+        try:
+            with h5py.File(path, "r") as f:
+                if f.attrs.get("key") != key:
+                    return None
+                return read_tree(f["result"])
+        except (OSError, KeyError, ValueError):
+            return None   # a damaged entry only costs its recomputation
+
+    def put(self, key: str, name: str, kind: str, result) -> None:
+        if self.folder is None:
+            return
+        from .. import __version__
+        try:
+            with atomic_h5(self._file(key)) as f:
+                f.attrs["format"] = CACHE_FORMAT
+                f.attrs["key"] = key
+                f.attrs["task"] = name
+                f.attrs["kind"] = kind
+                f.attrs["package_version"] = __version__
+                write_tree(f, "result", result)
+        except OSError:
+            pass   # a cache that cannot be written only costs time on the next run

@@ -1,0 +1,471 @@
+"""Calibration of grain material parameters against a measured loading curve (paper Fig. 5).
+
+Each evaluation is a simulation: a loading run (no unloading) up to just past the highest
+measured density, its history fitted by the same monotone fit as the EOS tables, compared with
+the measured points.
+
+Measured curve (:func:`measured_curve`)
+    ``sjobo``: the *measured* SJOBO loading points only (validation/data, not the extrapolated or
+    reference ones), at density relative to the solid, as in validation/sjobo.py: an SJOBO density
+    rho corresponds to the model density rho * rho_s,model / rho_s,SJOBO. A CSV file: see
+    :func:`read_curve_csv`.
+
+Objective
+    r_j = (P_model(rho_j) - P_j) / P_j at each measured point, the relative error validation
+    reports; the objective is the RMS of r over the points above the model's initial density
+    (below it the model has no pressure to compare; such points are reported and left out).
+
+Search, coarse to fine, in log space of the parameters (they span decades)
+    1. coarse model (``--coarse-grains``, ``--coarse-elements``): a log-spaced grid of ``grid``
+       points per parameter within the bounds, all evaluated in parallel; the best point starts
+    2. a local least-squares fit, ``scipy.optimize.least_squares`` (dogbox: rectangular trust
+       regions within the bounds, which keep their full size on a bound, where the best grid
+       point often lies; trust-region-reflective steps shrink there), on the coarse model. Its Jacobian is a forward difference of step
+       :data:`FD_STEP` in ln p whose ``d`` trial points are evaluated in parallel (and, when the
+       pool has at least d + 1 slots, speculatively together with each new trial point, so an
+       iteration costs one round of simulations);
+    3. the same local fit on the configured (fine) model, from the coarse optimum.
+    The model at the starting parameters (the config's material) is evaluated on the fine model
+    alongside the coarse grid, for the figure and the report.
+
+Output: the calibrated material as a config file (the whole ``material`` section, so that the
+fitted values stay with the K, G and density they were fitted for; ``porous-eos build --config``
+accepts it) with a comment header (objective, evaluations, date), and a PNG of the fit.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import datetime as _dt
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, UserError
+from ..plots import MPA
+from .execute import Task
+
+#: the parameters a calibration may fit, with default bounds (Pa); log space needs them > 0
+PARAMETER_BOUNDS = {
+    "yield_stress": (5.0e6, 5.0e8),
+    "hardening": (1.0e7, 1.0e12),
+    "shear_modulus": (1.0e9, 1.0e12),
+    "bulk_modulus": (1.0e9, 1.0e12),
+}
+
+#: forward-difference step of the Jacobian in ln p (5 %: well above the scatter of a rattling
+#: RVE's fitted curve between nearby parameters, well below the distances the fit moves)
+FD_STEP = 0.05
+
+#: loading runs stop this fraction past the highest measured density
+TOP_MARGIN = 0.01
+
+#: the residual of every point when an evaluation fails (a simulation that stops)
+FAILED_RESIDUAL = 10.0
+
+#: least-squares settings: steps and cost changes below these end a stage; a budget of trial
+#: points per stage
+LSQ_XTOL = 3.0e-4
+LSQ_FTOL = 1.0e-4
+LSQ_MAX_TRIALS = 15
+LSQ_METHOD = "dogbox"
+
+
+# ---- the measured curve ----------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MeasuredCurve:
+    density: np.ndarray      # kg/m^3, already in the model's convention (see convention)
+    pressure: np.ndarray     # Pa
+    source: str              # what the points are, for reports
+    convention: str          # how their densities were mapped to the model's
+
+
+def measured_curve(against: str, solid_density: float) -> MeasuredCurve:
+    """``sjobo`` or a CSV path (see :func:`read_curve_csv`), for a model of ``solid_density``."""
+    if against == "sjobo":
+        from validation.sjobo import load_sjobo
+        data = load_sjobo()
+        sel = data.loading.where("measured")
+        factor = solid_density / data.solid_density
+        return MeasuredCurve(
+            data.loading.density[sel] * factor, data.loading.value[sel],
+            f"SJOBO dry sand (Laine 2001), {int(sel.sum())} measured loading points "
+            f"{data.loading.density[sel].min():g}-{data.loading.density[sel].max():g} kg/m^3",
+            f"density relative to the solid: SJOBO density x {factor:.5f} "
+            f"(rho_s {solid_density:g} / {data.solid_density:g} kg/m^3)")
+    path = Path(against)
+    if path.suffix.lower() != ".csv" or not path.is_file():
+        raise UserError(f"--against: {against!r} is neither 'sjobo' nor a CSV file that exists")
+    return read_curve_csv(path, solid_density)
+
+
+_DENSITY_COLUMNS = ("density_kg_m3", "density [kg/m^3]")
+_PRESSURE_COLUMNS = {"pressure_Pa": 1.0, "pressure [Pa]": 1.0, "pressure_MPa": MPA,
+                     "pressure [MPa]": MPA}
+
+
+def read_curve_csv(path: Path, solid_density: float) -> MeasuredCurve:
+    """A measured loading curve from CSV.
+
+    Header row: a density column ``density_kg_m3`` (or ``density [kg/m^3]``) and a pressure
+    column whose name states its unit: ``pressure_Pa`` / ``pressure [Pa]`` or ``pressure_MPa`` /
+    ``pressure [MPa]``. An optional ``kind`` column: only rows of kind ``measured`` are used
+    (SJOBO's layout). Rows with zero pressure (the reference state) carry no relative error and
+    are skipped. Lines starting with ``#`` are comments; a comment ``# rhos_kg_m3 = 2641`` gives
+    the measured sand's solid density, and the points are then compared at density relative to
+    the solid (as SJOBO); without it, at equal absolute density.
+    """
+    solid = None
+    lines = []
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"--against: {str(path)!r} cannot be read ({exc})") from None
+    for line in text.splitlines():
+        if line.startswith("#"):
+            key, sep, value = line[1:].partition("=")
+            if sep and key.strip() == "rhos_kg_m3":
+                try:
+                    solid = float(value)
+                except ValueError:
+                    raise UserError(f"{path}: rhos_kg_m3 = {value.strip()!r} is not a density "
+                                    "in kg/m^3") from None
+        elif line.strip():
+            lines.append(line)
+    reader = csv.DictReader(lines)
+    columns = [c.strip() for c in (reader.fieldnames or [])]
+    reader.fieldnames = columns
+    density_col = next((c for c in _DENSITY_COLUMNS if c in columns), None)
+    pressure_col = next((c for c in _PRESSURE_COLUMNS if c in columns), None)
+    if density_col is None or pressure_col is None:
+        raise UserError(f"{path}: header {','.join(columns) or '(none)'} must have a density "
+                        f"column ({' or '.join(_DENSITY_COLUMNS)}) and a pressure column "
+                        f"({', '.join(_PRESSURE_COLUMNS)})")
+    rho, p = [], []
+    for row_number, row in enumerate(reader, start=2):
+        if "kind" in columns and (row.get("kind") or "").strip() != "measured":
+            continue
+        try:
+            density = float(row[density_col])
+            pressure = float(row[pressure_col]) * _PRESSURE_COLUMNS[pressure_col]
+        except (TypeError, ValueError):
+            raise UserError(f"{path}: data row {row_number}: {density_col}, {pressure_col} "
+                            "must be numbers") from None
+        if not (density > 0 and pressure >= 0 and math.isfinite(density + pressure)):
+            raise UserError(f"{path}: data row {row_number}: density {density:g} kg/m^3 must be "
+                            f"> 0 and pressure {pressure:g} Pa >= 0")
+        if pressure > 0:
+            rho.append(density)
+            p.append(pressure)
+    if len(rho) < 2:
+        raise UserError(f"{path}: {len(rho)} usable points (pressure > 0); a calibration "
+                        "needs at least 2")
+    factor = solid_density / solid if solid else 1.0
+    convention = (f"density relative to the solid: x {factor:.5f} (rho_s {solid_density:g} / "
+                  f"{solid:g} kg/m^3)" if solid else "equal absolute density (no rhos_kg_m3 "
+                  "comment in the file)")
+    order = np.argsort(rho)
+    return MeasuredCurve(np.array(rho)[order] * factor, np.array(p)[order],
+                         f"{path.name}, {len(rho)} points", convention)
+
+
+# ---- parameters and stages -----------------------------------------------------------------------
+
+def parse_params(text: str) -> list[str]:
+    names = [n.strip() for n in str(text).split(",") if n.strip()]
+    for name in names:
+        if name not in PARAMETER_BOUNDS:
+            raise ConfigError(f"--params: {name!r} is not a parameter calibrate fits; allowed: "
+                              f"{', '.join(PARAMETER_BOUNDS)}")
+    if not names or len(set(names)) != len(names):
+        raise ConfigError(f"--params: {text!r} must name each parameter once, e.g. "
+                          "yield_stress,hardening")
+    return names
+
+
+def parse_bounds(text: str | None, names: list[str]) -> dict:
+    """'yield_stress=1e6:1e9,hardening=1e7:1e12' over the defaults, in Pa."""
+    bounds = {n: PARAMETER_BOUNDS[n] for n in names}
+    for part in [p.strip() for p in (text or "").split(",") if p.strip()]:
+        name, sep, span = part.partition("=")
+        lo, sep2, hi = span.partition(":")
+        try:
+            lo_v, hi_v = float(lo), float(hi)
+        except ValueError:
+            lo_v = hi_v = float("nan")
+        if not (sep and sep2) or name.strip() not in bounds or not 0 < lo_v < hi_v < math.inf:
+            raise ConfigError(f"--bounds: {part!r} must be NAME=LOW:HIGH in Pa, 0 < LOW < HIGH, "
+                              f"NAME one of --params ({', '.join(names)})")
+        bounds[name.strip()] = (lo_v, hi_v)
+    return bounds
+
+
+@dataclass(frozen=True)
+class Stage:
+    name: str                # "coarse" or "fine"
+    cfg: object              # the model: resolution, loading only, target density
+
+    def describe(self) -> str:
+        return (f"{self.cfg.packing.grains} grains, h = L/{self.cfg.mesh.elements_per_box}")
+
+
+def stage_config(cfg, grains: int, elements: int, top: float):
+    return cfg.replace({"packing": {"grains": int(grains)},
+                        "mesh": {"elements_per_box": int(elements)},
+                        "simulation": {"target_density": float(top), "unloadings": 0,
+                                       "rho_max": []}})
+
+
+@dataclass
+class Evaluation:
+    stage: str
+    params: dict                 # name -> Pa
+    objective: float             # RMS relative error over the used points (inf: failed)
+    residuals: np.ndarray        # per measured point (0 where the point is not used)
+    used: np.ndarray             # bool per measured point
+    curve_density: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    curve_pressure: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    failed: str | None = None
+
+
+@dataclass
+class CalibrationResult:
+    names: list
+    bounds: dict
+    target: MeasuredCurve
+    stages: list
+    start: Evaluation            # the config's material on the fine model
+    coarse_best: Evaluation      # the optimum of the coarse model
+    best: Evaluation             # the optimum of the fine model
+    evaluations: list            # every Evaluation, in the order they were asked for
+    wall_time_s: float
+    where: str                   # where the simulations ran
+
+    def count(self, stage: str) -> int:
+        return sum(1 for e in self.evaluations if e.stage == stage)
+
+
+class Calibration:
+    """One calibration: builds the tasks of each trial point, runs them in batches through the
+    runner, and keeps every evaluation (a trial point asked twice is simulated once)."""
+
+    def __init__(self, cfg, target: MeasuredCurve, names, bounds, runner, *, grid: int,
+                 coarse_grains: int, coarse_elements: int, log=print):
+        if grid < 2:
+            raise ConfigError(f"--grid: {grid} must be an integer >= 2 (points per parameter)")
+        self.cfg, self.target, self.names, self.bounds = cfg, target, list(names), dict(bounds)
+        self.runner, self.grid, self.log = runner, int(grid), log
+        top = float(target.density.max()) * (1.0 + TOP_MARGIN)
+        fine = Stage("fine", stage_config(cfg, cfg.packing.grains, cfg.mesh.elements_per_box,
+                                          top))
+        coarse = Stage("coarse", stage_config(cfg, min(coarse_grains, cfg.packing.grains),
+                                              min(coarse_elements, cfg.mesh.elements_per_box),
+                                              top))
+        same = coarse.describe() == fine.describe()
+        self.stages = {"coarse": fine if same else coarse, "fine": fine}
+        self.fine_differs = not same
+        self.lower = np.log([self.bounds[n][0] for n in self.names])
+        self.upper = np.log([self.bounds[n][1] for n in self.names])
+        self.memo: dict = {}
+        self.order: list = []
+
+    # ---- evaluations ---------------------------------------------------------------------------
+    def _params(self, x) -> dict:
+        return {n: float(np.exp(v)) for n, v in zip(self.names, x)}
+
+    def _memo_key(self, stage: str, x):
+        stage = "fine" if not self.fine_differs else stage
+        return stage, tuple(np.round(np.asarray(x, float), 10))
+
+    def _task(self, stage: str, x) -> Task:
+        params = self._params(x)
+        cfg = self.stages[stage].cfg.replace({"material": params})
+        label = ",".join(f"{n}={v:.6g}" for n, v in params.items())
+        return Task(f"calibrate/{stage}/{label}", cfg.to_dict(), "loading")
+
+    def evaluate(self, points) -> list[Evaluation]:
+        """Evaluations of [(stage, x), ...]; the ones not yet known run as one parallel batch."""
+        todo = {}
+        for stage, x in points:
+            key = self._memo_key(stage, x)
+            if key not in self.memo and key not in todo:
+                todo[key] = self._task(key[0], x)
+        if todo:
+            outcome = self.runner.run(list(todo.values()), desc="calibrate",
+                                      announce=len(todo) > len(self.names) + 1)
+            for key, task in todo.items():
+                if task.name in outcome.results:
+                    ev = self._compare(key[0], key[1], outcome.results[task.name])
+                else:
+                    ev = self._failed(key[0], key[1], outcome.failures[task.name])
+                self.memo[key] = ev
+                self.order.append(ev)
+        return [self.memo[self._memo_key(stage, x)] for stage, x in points]
+
+    def _compare(self, stage, x, result) -> Evaluation:
+        from .comparisons import monotone_curve
+        h = result["loading"]
+        rho, p = monotone_curve(h["density"], h["pressure"], self.cfg.fit.loading_bins)
+        target = self.target
+        used = (target.density >= rho[0]) & (target.density <= rho[-1])
+        model = np.interp(target.density, rho, p)
+        residuals = np.where(used, (model - target.pressure) / target.pressure, 0.0)
+        objective = float(np.sqrt(np.sum(residuals ** 2) / max(int(used.sum()), 1)))
+        return Evaluation(stage, self._params(x), objective if used.any() else math.inf,
+                          residuals, used, rho, p)
+
+    def _failed(self, stage, x, reason: str) -> Evaluation:
+        n = len(self.target.density)
+        return Evaluation(stage, self._params(x), math.inf, np.full(n, FAILED_RESIDUAL),
+                          np.ones(n, bool), failed=reason)
+
+    # ---- the search ----------------------------------------------------------------------------
+    def grid_points(self) -> list[np.ndarray]:
+        axes = [np.linspace(lo, hi, self.grid) for lo, hi in zip(self.lower, self.upper)]
+        return [np.array(p) for p in itertools.product(*axes)]
+
+    def local_fit(self, stage: str, x0) -> Evaluation:
+        """scipy.optimize.least_squares from x0 on one stage's model (see the module doc)."""
+        from scipy.optimize import least_squares
+
+        d = len(self.names)
+        speculate = self.runner.parallel_slots >= d + 1
+
+        def steps(x):
+            out = []
+            for i in range(d):
+                step = np.zeros(d)
+                # forward, or backward where forward would leave the bounds
+                step[i] = FD_STEP if x[i] + FD_STEP <= self.upper[i] else -FD_STEP
+                out.append(step)
+            return out
+
+        def residuals(x):
+            points = [(stage, x)] + ([(stage, x + s) for s in steps(x)] if speculate else [])
+            return self.evaluate(points)[0].residuals
+
+        def jacobian(x):
+            base = self.evaluate([(stage, x)])[0].residuals
+            moved = self.evaluate([(stage, x + s) for s in steps(x)])
+            return np.column_stack([(ev.residuals - base) / s[i]
+                                    for i, (ev, s) in enumerate(zip(moved, steps(x)))])
+
+        x0 = np.clip(np.asarray(x0, float), self.lower, self.upper)
+        fit = least_squares(residuals, x0, jac=jacobian, bounds=(self.lower, self.upper),
+                            method=LSQ_METHOD, xtol=LSQ_XTOL, ftol=LSQ_FTOL, gtol=1e-10,
+                            max_nfev=LSQ_MAX_TRIALS)
+        known = [ev for key, ev in self.memo.items() if key[0] == self._memo_key(stage, x0)[0]]
+        best_seen = min(known, key=lambda e: e.objective)
+        at_fit = self.evaluate([(stage, fit.x)])[0]
+        # least_squares returns its last accepted point; a better point seen on the way
+        # (a difference point) is kept instead
+        return at_fit if at_fit.objective <= best_seen.objective else best_seen
+
+    def x_of(self, ev: Evaluation) -> np.ndarray:
+        return np.log([ev.params[n] for n in self.names])
+
+    def run(self) -> CalibrationResult:
+        t0 = time.perf_counter()
+        start_x = np.log([getattr(self.cfg.material, n) for n in self.names])
+        coarse = "coarse" if self.fine_differs else "fine"
+        self.log(f"calibrate {', '.join(self.names)} against {self.target.source}; "
+                 f"{self.target.convention}")
+        self.log(f"coarse grid: {self.grid ** len(self.names)} points on "
+                 f"{self.stages[coarse].describe()}")
+        grid = self.grid_points()
+        evaluated = self.evaluate([(coarse, x) for x in grid] + [("fine", start_x)])
+        grid_evs = evaluated[:-1]
+        best_grid = min(grid_evs, key=lambda e: e.objective)
+        if not math.isfinite(best_grid.objective):
+            raise UserError(f"calibrate: every coarse grid evaluation failed (first: "
+                            f"{grid_evs[0].failed})")
+        self.log(f"coarse grid best: {_fmt_params(best_grid.params)}, objective "
+                 f"{best_grid.objective:.4g}")
+        coarse_best = self.local_fit(coarse, self.x_of(best_grid))
+        self.log(f"coarse local fit: {_fmt_params(coarse_best.params)}, objective "
+                 f"{coarse_best.objective:.4g}")
+        best = coarse_best
+        if self.fine_differs:
+            best = self.local_fit("fine", self.x_of(coarse_best))
+            self.log(f"fine local fit ({self.stages['fine'].describe()}): "
+                     f"{_fmt_params(best.params)}, objective {best.objective:.4g}")
+        start = self.evaluate([("fine", start_x)])[0]
+        return CalibrationResult(self.names, self.bounds, self.target, list(self.stages.values()),
+                                 start, coarse_best, best, list(self.order),
+                                 time.perf_counter() - t0, self.runner.description)
+
+
+def _fmt_params(params: dict) -> str:
+    return ", ".join(f"{n} {v / MPA:.4g} MPa" for n, v in params.items())
+
+
+# ---- output --------------------------------------------------------------------------------------
+
+def write_material_file(path, cfg, result: CalibrationResult) -> Path:
+    """The calibrated material section as YAML (``build --config`` takes it), with a comment
+    header: objective, evaluations, date."""
+    import yaml
+
+    from .. import __version__
+    from ..io import atomic_path
+
+    material = dataclasses.asdict(cfg.material)
+    material.update(result.best.params)
+    stages = {s.name: s for s in result.stages}
+    counts = [f"{result.count('coarse')} on the coarse model ({stages['coarse'].describe()})"
+              if "coarse" in stages and stages["coarse"] is not stages["fine"] else None,
+              f"{result.count('fine')} on the fine model ({stages['fine'].describe()})"]
+    best, start = result.best, result.start
+    header = [
+        f"porous-eos {__version__} calibrate, "
+        f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}",
+        f"against: {result.target.source}",
+        f"  compared at {result.target.convention}",
+        f"fitted: {', '.join(result.names)} (log space; bounds "
+        + ", ".join(f"{n} {lo:.3g}-{hi:.3g} Pa" for n, (lo, hi) in result.bounds.items()) + ")",
+        f"objective (RMS relative pressure error at the {int(best.used.sum())} points used): "
+        f"{best.objective:.4g} (the config's material: {start.objective:.4g})",
+        f"evaluations: {len(result.evaluations)} simulations: "
+        + ", ".join(c for c in counts if c),
+        f"wall time {result.wall_time_s:.1f} s on {result.where}",
+        "evaluations (stage, " + ", ".join(f"{n} [Pa]" for n in result.names)
+        + ", objective):",
+    ]
+    for ev in result.evaluations:
+        values = "  ".join(f"{ev.params[n]:.6g}" for n in result.names)
+        header.append(f"  {ev.stage:6s}  {values}  "
+                      + (f"{ev.objective:.4g}" if ev.failed is None else f"failed: {ev.failed}"))
+    header.append(f"use: porous-eos build --config {Path(path).name}")
+    text = "".join(f"# {line}\n" for line in header)
+    text += yaml.safe_dump({"material": material}, sort_keys=False)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def plot_fit(path, result: CalibrationResult) -> Path:
+    """Measured points against the model at the start and at the optimum (cf. paper Fig. 5)."""
+    from ..plots import finish_figure  # selects the Agg backend first
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    t = result.target
+    ax.plot(t.density, t.pressure / MPA, "s", color="k", label="measured")
+    curves = [(result.start, "--", "0.5", "start"), (result.best, "-", "C0", "optimum")]
+    if result.coarse_best is not result.best:
+        curves.insert(1, (result.coarse_best, ":", "C1", "coarse optimum"))
+    for ev, style, color, what in curves:
+        if ev.failed is None and len(ev.curve_density):
+            keep = ev.curve_pressure > 0
+            ax.plot(ev.curve_density[keep], ev.curve_pressure[keep] / MPA, style, color=color,
+                    label=f"{what}: {_fmt_params(ev.params)} (RMS {ev.objective:.3g})")
+    ax.set_yscale("log")
+    return finish_figure(fig, ax, "density ρ (kg/m$^3$; " + t.convention.split(":")[0] + ")",
+                         "pressure P (MPa)", "Calibration of the grain material (cf. paper Fig. 5)",
+                         path, legend_size=7, legend_loc="upper left")

@@ -1,0 +1,304 @@
+"""Studies: the local pool and a Dask cluster give the same numbers, failures are reported by
+name while the rest is written, a rerun comes from the cache, calibration recovers parameters
+the model itself was run with, bad options are one line.
+
+Every simulation here is a TINY model (12 grains, h = L/8, loaded to 2000 kg/m^3 at 2e4 1/s: a
+few seconds each); the material values the tests rely on are set explicitly.
+"""
+
+from __future__ import annotations
+
+import os
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import exporters
+from exporters.units import SYSTEMS
+from porous_eos.branches import synthetic_branches
+from porous_eos.cli import EXIT_INCOMPLETE, cli
+from porous_eos.config import load_config
+from porous_eos.fit import fit_branches
+from porous_eos.packing.model import Packing
+from porous_eos.studies import execute
+from porous_eos.studies.calibrate import (TOP_MARGIN, Calibration, MeasuredCurve,
+                                          read_curve_csv, stage_config)
+from porous_eos.studies.comparisons import RATE, Case, monotone_curve, run_comparison
+from porous_eos.studies.execute import ExecutionSettings, Task, TaskRunner
+from porous_eos.studies.realizations import run_realizations
+from porous_eos.studies.tasks import run_task
+from porous_eos.table import read_eos_file, read_tables, write_eos_file
+
+TRUE_YIELD_STRESS = 40.0e6   # Pa
+TRUE_HARDENING = 400.0e6     # Pa
+
+TINY = {
+    "packing": {"grains": 12, "seed": 1},
+    "mesh": {"elements_per_box": 8, "cache": False},
+    "material": {"yield_stress": TRUE_YIELD_STRESS, "hardening": TRUE_HARDENING},
+    "simulation": {"unloadings": 1, "target_density": 2000.0, "strain_rate": 2.0e4},
+}
+
+
+def tiny_config(**sections):
+    from porous_eos.config import merge
+    return load_config("draft", overrides=merge(TINY, sections))
+
+
+def settings(workers, **kw):
+    return ExecutionSettings(workers=workers, cache_dir=kw.pop("cache_dir", None),
+                             progress=False, **kw)
+
+
+# ---- the same numbers on the local pool and on a Dask cluster -------------------------------------
+
+def test_a_dask_cluster_gives_the_same_realizations_as_the_local_pool(tmp_path):
+    from dask.distributed import LocalCluster
+
+    cfg = tiny_config()
+    with TaskRunner(settings(2), log=lambda *a: None) as runner:
+        pool = run_realizations(cfg, 2, runner, tmp_path / "pool.h5", log=lambda *a: None)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        with TaskRunner(settings(2, scheduler=cluster.scheduler_address),
+                        log=lambda *a: None) as runner:
+            assert "Dask cluster" in runner.description
+            dask = run_realizations(cfg, 2, runner, tmp_path / "dask.h5", log=lambda *a: None)
+    assert pool.complete and dask.complete
+    assert pool.outcome.computed == dask.outcome.computed == 4   # 2 packings + 2 builds
+    for name in ("realization/seed=1", "realization/seed=2"):
+        a, b = pool.outcome.results[name], dask.outcome.results[name]
+        for key in ("loading_density", "loading_pressure", "sound_speed_c", "surface_pressure"):
+            np.testing.assert_array_equal(a["tables"][key], b["tables"][key], err_msg=key)
+        np.testing.assert_array_equal(a["branches"]["loading"]["pressure"],
+                                      b["branches"]["loading"]["pressure"])
+    ta, tb = read_tables(pool.path), read_tables(dask.path)
+    np.testing.assert_array_equal(ta.loading_pressure, tb.loading_pressure)
+    for key in ("loading", "sound_speed", "unloading"):
+        np.testing.assert_array_equal(ta.spread[key], tb.spread[key], err_msg=key)
+
+    # the study's output is an EOS file like any other, with the spread in its tables
+    eos = read_eos_file(pool.path)
+    assert set(eos.tables.spread) == {"loading", "sound_speed", "unloading"}
+    assert eos.quality["realizations"] == (2.0, "1")
+    with h5py.File(pool.path, "r") as f:
+        assert f["table/loading/spread"].attrs["units"] == "Pa"
+        assert f["table/sound_speed/spread"].attrs["units"] == "m/s"
+        assert len(f["study/realizations"]) == 2 and f["study"].attrs["complete"] == 1
+        for seed_group in f["study/realizations"].values():
+            for ds in seed_group.values():
+                assert "units" in ds.attrs
+    text = exporters.export(eos.tables, "autodyn", tmp_path / "mean.txt").read_text()
+    assert "! realization spread (1 sigma, 2 realizations): compaction pressure" in text
+    assert pool.figure.stat().st_size > 0
+
+
+# ---- failures -------------------------------------------------------------------------------------
+
+def test_a_task_that_raises_is_reported_by_name_and_the_study_writes_the_rest(tmp_path):
+    cfg = tiny_config()
+    cases = [Case("fine", 2.0e4, {"simulation": {"strain_rate": 2.0e4}}),
+             Case("impossible", 2.0e4, {"simulation": {"target_density": 1000.0}})]
+    with TaskRunner(settings(1), log=lambda *a: None) as runner:
+        report = run_comparison(RATE, cfg, cases, runner, tmp_path / "rate.h5",
+                                log=lambda *a: None)
+    assert not report.complete
+    assert list(report.outcome.failures) == ["rate/impossible"]
+    (line,) = report.outcome.missing_lines()
+    assert line.startswith("missing: rate/impossible: simulation.target_density: 1000 kg/m^3 "
+                           "must exceed the initial density")
+    with h5py.File(report.path, "r") as f:
+        assert [g.attrs["label"] for g in f["cases"].values()] == ["fine"]
+        assert f.attrs["complete"] == 0 and "rate/impossible" in f.attrs["missing"]
+        assert f["cases/0/pressure"].attrs["units"] == "Pa"
+    assert report.figure.exists()
+
+
+def flaky(kind, config, parallel):
+    """A worker function: seed 2 fails the first time (a marker file), seed 3 always, seed 4
+    kills its worker process (after a pause, so that the others finish first)."""
+    import time
+    seed = config["packing"]["seed"]
+    marker = os.path.join(config["mesh"]["cache_dir"], "seen")
+    if seed == 2 and not os.path.exists(marker):
+        open(marker, "w").close()
+        raise RuntimeError("transient failure")
+    if seed == 3:
+        raise RuntimeError("always fails")
+    if seed == 4:
+        time.sleep(1.0)
+        os._exit(1)
+    return {"seed": seed}
+
+
+def flaky_tasks(tmp_path, seeds):
+    return [Task(f"t{s}", tiny_config(packing={"seed": s},
+                                      mesh={"cache_dir": str(tmp_path)}).to_dict(), "loading")
+            for s in seeds]
+
+
+def test_a_failed_task_is_retried_once_then_reported_by_name(tmp_path):
+    lines = []
+    with TaskRunner(settings(1), log=lines.append, function=flaky) as runner:
+        outcome = runner.run(flaky_tasks(tmp_path, (1, 2, 3)))
+    assert outcome.results == {"t1": {"seed": 1}, "t2": {"seed": 2}}
+    assert outcome.failures == {"t3": "failed twice: RuntimeError: always fails"}
+    assert lines == ["tasks: 3 tasks, 0 from the cache, 3 to run on this process (1 worker)",
+                     "t2: failed (RuntimeError: transient failure); trying once more",
+                     "t3: failed (RuntimeError: always fails); trying once more"]
+
+
+def test_a_study_that_loses_a_worker_process_finishes_with_the_rest(tmp_path):
+    with TaskRunner(settings(2), log=lambda *a: None, function=flaky) as runner:
+        outcome = runner.run(flaky_tasks(tmp_path, (1, 4)))
+        assert outcome.results == {"t1": {"seed": 1}}
+        assert outcome.failures["t4"].startswith("failed twice: TaskLost: its worker process "
+                                                 "died")
+        again = runner.run(flaky_tasks(tmp_path, (5,)))   # a new pool takes the next batch
+    assert again.results == {"t5": {"seed": 5}}
+
+
+# ---- cache ----------------------------------------------------------------------------------------
+
+def test_a_rerun_takes_every_result_from_the_cache(tmp_path, monkeypatch):
+    import porous_eos.simulate as simulate
+
+    calls = []
+    original = simulate.run_protocol
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(simulate, "run_protocol", counted)
+    cfg = tiny_config()
+    cases = [Case("a", 2.0e4, {}), Case("b", 1.5e4, {"simulation": {"strain_rate": 1.5e4}})]
+    runs = []
+    for out in ("first.h5", "again.h5"):
+        with TaskRunner(settings(1, cache_dir=tmp_path / "cache"), log=lambda *a: None) as r:
+            runs.append(run_comparison(RATE, cfg, cases, r, tmp_path / out, log=lambda *a: None))
+    assert len(calls) == 2                      # the rerun simulated nothing
+    assert (runs[0].outcome.computed, runs[1].outcome.computed) == (2, 0)
+    assert runs[1].outcome.cached == 2
+    with h5py.File(tmp_path / "first.h5") as a, h5py.File(tmp_path / "again.h5") as b:
+        np.testing.assert_array_equal(a["cases/1/pressure"][()], b["cases/1/pressure"][()])
+    # a key that only says how a task runs does not invalidate the cache
+    assert Task("x", cfg.to_dict(), "loading").key == Task(
+        "x", cfg.replace({"mesh": {"processes": 7}}).to_dict(), "loading").key
+    assert Task("x", cfg.to_dict(), "loading").key != Task(
+        "x", cfg.replace({"material": {"yield_stress": 41e6}}).to_dict(), "loading").key
+
+
+# ---- calibration ------------------------------------------------------------------------------
+
+def test_calibration_recovers_the_parameters_the_model_was_run_with():
+    """A synthetic target from the model itself at the same tiny resolution (its monotone
+    loading curve at 6 densities); the search starts from other values, on a grid that does not
+    hold the true point. Both parameters are identifiable on this curve: near the initial density
+    the pressure follows sigma_y (d ln P / d ln sigma_y ~ 0.4, d ln P / d ln beta ~ 0.16 at
+    1760 kg/m^3), near 2000 kg/m^3 beta (0.36 against 0.48)."""
+    cfg = tiny_config(simulation={"unloadings": 0})
+    densities = np.linspace(1700.0, 1980.0, 6)
+    top = densities.max() * (1.0 + TOP_MARGIN)
+    truth = run_task("loading", stage_config(cfg, 12, 8, top).to_dict())["loading"]
+    rho, p = monotone_curve(truth["density"], truth["pressure"], cfg.fit.loading_bins)
+    target = MeasuredCurve(densities, np.interp(densities, rho, p), "synthetic", "the model")
+    start = cfg.replace({"material": {"yield_stress": 100e6, "hardening": 2e9}})
+    with TaskRunner(settings(2), log=lambda *a: None) as runner:
+        result = Calibration(start, target, ["yield_stress", "hardening"],
+                             {"yield_stress": (15e6, 150e6), "hardening": (150e6, 1.5e9)},
+                             runner, grid=3, coarse_grains=12, coarse_elements=8,
+                             log=lambda *a: None).run()
+    best = result.best.params
+    assert best["yield_stress"] == pytest.approx(TRUE_YIELD_STRESS, rel=0.05)
+    assert best["hardening"] == pytest.approx(TRUE_HARDENING, rel=0.05)
+    assert result.best.objective < 0.01 < result.start.objective
+    assert len(result.evaluations) <= 40
+
+
+def test_a_measured_curve_csv_states_its_units_and_solid_density(tmp_path):
+    path = tmp_path / "sand.csv"
+    path.write_text("# rhos_kg_m3 = 2600\ndensity_kg_m3,pressure_MPa,kind\n1600,0,reference\n"
+                    "1700,5,measured\n1800,12.5,measured\n2900,900,extrapolated\n")
+    curve = read_curve_csv(path, 2650.0)
+    np.testing.assert_allclose(curve.density, np.array([1700.0, 1800.0]) * 2650 / 2600)
+    np.testing.assert_allclose(curve.pressure, [5e6, 12.5e6])
+    path.write_text("density [kg/m^3],pressure [Pa]\n1700,5e6\n1800,1.25e7\n")
+    curve = read_curve_csv(path, 2650.0)
+    np.testing.assert_allclose(curve.density, [1700.0, 1800.0])
+    assert "absolute density" in curve.convention
+    path.write_text("density,pressure\n1700,5\n")
+    with pytest.raises(execute.UserError, match="must have a density column"):
+        read_curve_csv(path, 2650.0)
+
+
+# ---- the spread in the tables and the exporters ------------------------------------------------
+
+def test_the_spread_round_trips_and_every_text_exporter_prints_it(tmp_path):
+    cfg = load_config("draft")
+    tables = fit_branches(synthetic_branches(points=400), cfg.fit)
+    tables.spread = {"loading": 0.02 * tables.loading_pressure,
+                     "sound_speed": 0.01 * tables.c_curve_c,
+                     "unloading": 0.03 * tables.surface_pressure}
+    tables.quality["realizations"] = (9, "1")
+    packing = Packing(centers=[[0.1, 0.1, 0.1]], radii=[0.1], box_length=1.0, seed=1)
+    path = write_eos_file(tmp_path / "s.h5", config=cfg, packing=packing,
+                          mesh_summary={"n_tets": 1}, branches=synthetic_branches(points=400),
+                          tables=tables)
+    again = read_tables(path)
+    for key, values in tables.spread.items():
+        np.testing.assert_array_equal(again.spread[key], values)
+    with h5py.File(path) as f:
+        assert f.attrs["format_version"] == "1.1"
+        assert f["table/unloading/spread"].attrs["of"] == "pressure"
+        assert f["table/unloading/spread"].attrs["realizations"] == 9
+    for fmt, comment in (("autodyn", "!"), ("lsdyna", "$"), ("csv", "#")):
+        text = exporters.export(again, fmt, tmp_path / f"x.{fmt}").read_text()
+        (line,) = [t for t in text.splitlines() if "realization spread" in t]
+        assert line.startswith(f"{comment} realization spread (1 sigma, 9 realizations): "
+                               "compaction pressure")
+        assert "(at most 2 % of P)" in line and "(at most 1 % of c)" in line
+    assert exporters.spread_lines(fit_branches(synthetic_branches(points=400), cfg.fit),
+                                  SYSTEMS["SI"]) == []
+    out = exporters.export(again, "hdf5", tmp_path / "t.h5")
+    np.testing.assert_array_equal(read_tables(out).spread["loading"], tables.spread["loading"])
+
+
+# ---- command line -----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("args, message", [
+    (["study", "rate", "--rates", "1e4,fast"],
+     "--rates: 'fast' is not a number; expected comma-separated strain rates in 1/s > 0"),
+    (["study", "size", "--grains", "80,1"],
+     "--grains: 1 is out of range; expected comma-separated grain numbers > 1"),
+    (["study", "realizations", "--n", "1"], "--n: 1 must be an integer >= 2"),
+    (["study", "porosity", "--phi0", "0.3", "--workers", "0"],
+     "--workers: 0 must be an integer >= 1"),
+    (["study", "rate", "--scheduler", "not an address"],
+     "--scheduler: 'not an address' is not a Dask scheduler address"),
+    (["calibrate", "--params", "yield_stress,colour"],
+     "--params: 'colour' is not a parameter calibrate fits; allowed: yield_stress, hardening"),
+    (["calibrate", "--against", "nowhere.csv"],
+     "--against: 'nowhere.csv' is neither 'sjobo' nor a CSV file that exists"),
+    (["calibrate", "--bounds", "yield_stress=5:1"], "--bounds: 'yield_stress=5:1' must be"),
+])
+def test_a_bad_option_value_is_one_line_and_exit_code_2(args, message, tmp_path):
+    result = CliRunner().invoke(cli, args + ["--cache", str(tmp_path)])
+    assert result.exit_code == 2, result.output
+    assert result.output.strip().count("\n") == 0
+    assert result.output.startswith(f"Error: {message}")
+
+
+def test_a_study_that_misses_simulations_says_so_and_exits_incomplete(tmp_path):
+    config = tmp_path / "bad.yaml"
+    config.write_text("packing: {grains: 12}\nmesh: {elements_per_box: 8, cache: false}\n"
+                      "simulation: {target_density: 1000.0}\nstudies: {workers: 1}\n")
+    result = CliRunner().invoke(cli, ["study", "rate", "--config", str(config), "--rates",
+                                      "2e4", "--no-cache", "--no-progress", "--out",
+                                      str(tmp_path / "r.h5")])
+    assert result.exit_code == EXIT_INCOMPLETE, result.output
+    assert "missing: rate/strain rate 20000 1/s: simulation.target_density: 1000" in \
+        result.output
+    assert not (tmp_path / "r.h5").exists()
