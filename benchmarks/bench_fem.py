@@ -68,7 +68,8 @@ def time_steps(solver, steps: int):
                         solver.p_nodal, solver.nodal_weight, s.dt, mat.bulk_modulus,
                         mat.shear_modulus, mat.density, mat.yield_stress, mat.hardening,
                         fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic,
-                        solver.force_buf, solver.tet_bounds, solver.element_out)
+                        solver.force_buf, solver.tet_bounds, solver.element_out,
+                        solver.density_scale)
         t1 = time.perf_counter()
         wl.nodal_update(x, v, solver.mass, solver.force_buf, solver.f_extra, False, s.dt, s.dt,
                         s.wall_lo, s.wall_hi, np.ones(6), solver.node_bounds, solver.nodal_out)

@@ -130,6 +130,10 @@ class FemConfig:
         "linear bulk viscosity coefficient Q1 (LS-DYNA default 0.06)", "-", min=0.0)
     bulk_viscosity_quadratic: float = spec(
         "quadratic bulk viscosity coefficient Q2 (LS-DYNA default 1.5)", "-", min=0.0)
+    mass_scaling: float = spec(
+        "selective mass scaling: tets whose stable step is below this fraction of the median "
+        "tet's get the density that lifts them to it (0 = off); the added mass is reported",
+        "-", min=0.0, max=1.0)
     output_steps: int = spec("steps between two history records", min=1)
     threads: int = spec("work chunks (= threads) of the FEM kernels; 0 = numba's thread count",
                         min=0, max=1024)

@@ -75,7 +75,9 @@ def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
 
     energy_error = max([branches.loading.energy_balance_error()] +
                        [b.energy_balance_error() for b in branches.unloading])
-    quality = {"energy_balance_error": (energy_error, "1")}
+    quality = {"energy_balance_error": (energy_error, "1"),
+               "added_mass_fraction": (branches.loading.attrs.get("added_mass_fraction", 0.0),
+                                       "1")}
     for name, seconds in timings.items():
         quality[f"wall_time_{name}"] = (seconds, "s")
     write_eos_file(out, config=cfg, packing=packing, mesh_summary=mesh, branches=branches,
@@ -87,6 +89,7 @@ def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
         "porosity": packing.porosity,
         "pressure_at_full_closure_Pa": float(tables.loading_pressure_at(cfg.material.density)),
         "energy_balance_error": energy_error,
+        "added_mass_fraction": quality["added_mass_fraction"][0],
         "fit_errors": {k: v for k, v in tables.quality.items() if k != "energy_balance_error"},
         "wall_time_s": sum(timings.values()),
         **timings,

@@ -103,16 +103,19 @@ def _new_solver(mesh, cfg, material: Material, programme: WallProgramme, lo, hi,
     solid's stable step (contact.py: the cap keeps fem.time_step_safety valid)."""
     from .fem.contact import GrainContact
 
-    node_mass = material.density * mesh.nodal_volume
+    # the masses and stable step of the dynamics, mass scaling included (as FemSolver has them)
+    tets = np.ascontiguousarray(mesh.tets, dtype=np.int64)
+    density_scale = fem_element.mass_scale_factors(mesh.nodes, tets, cfg.fem.mass_scaling)
+    node_mass = material.density * fem_element.nodal_volumes(mesh.nodes, tets, len(mesh.nodes),
+                                                             density_scale)
     contact = GrainContact.from_mesh(mesh, node_mass, material.bulk_modulus, cfg.contact)
     solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
                        force_terms=[contact], state=state)
     # sized on the undeformed mesh (as FemSolver.solid_time_step at t = 0), so a resumed run
     # and the unloading runs get the same springs as the loading run
     wave_speed = np.sqrt(material.constrained_modulus / material.density)
-    tets = np.ascontiguousarray(mesh.tets, dtype=np.int64)
-    contact.set_solid_time_step(
-        float(np.min(fem_element.characteristic_length(mesh.nodes, tets))) / wave_speed)
+    length = fem_element.characteristic_length(mesh.nodes, tets) * np.sqrt(density_scale)
+    contact.set_solid_time_step(float(np.min(length)) / wave_speed)
     return solver
 
 
@@ -305,7 +308,8 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
         bar.close()
     _save_state(latest, solver, {"kind": "loading"})
     loading = to_branch_history(solver.history.arrays(), attrs=dict(
-        attrs, steps=solver.state.step, wall_speed_m_s=sim.strain_rate * box))
+        attrs, steps=solver.state.step, wall_speed_m_s=sim.strain_rate * box,
+        mass_scaling=cfg.fem.mass_scaling, added_mass_fraction=solver.added_mass_fraction))
 
     # ---- unloadings -----------------------------------------------------------------------
     unloading = []

@@ -24,7 +24,7 @@ def test_paper_preset_is_the_papers_setup():
     assert cfg.material.bulk_modulus == 37.7e9
     assert cfg.material.shear_modulus == 46.9e9
     assert cfg.material.yield_stress == 40e6
-    assert cfg.material.hardening == 400e9
+    assert cfg.material.hardening == 400e6
 
 
 def test_precedence_defaults_preset_file_overrides(tmp_path):

@@ -30,7 +30,7 @@ def element_step(x_new, x_old, dt, stress, eps_p, mesh, vol0, mat):
     el.element_pass(np.ascontiguousarray(x_new), np.ascontiguousarray(v), mesh.tets, vol0,
                     stress, eps_p, np.zeros(n), 0.0, dt, mat.bulk_modulus, mat.shear_modulus,
                     mat.density, mat.yield_stress, mat.hardening, 0.0, 0.0, force_buf,
-                    np.array([0, len(mesh.tets)]), out)
+                    np.array([0, len(mesh.tets)]), out, np.ones(len(mesh.tets)))
     return force_buf[0]
 
 
@@ -219,7 +219,8 @@ def test_nodal_pressure_tet_relieves_volumetric_locking():
             el.element_pass(x_new, (x_new - x) / dt, mesh.tets, vol0, stress, eps_p, p_nodal,
                             weight, dt, mat.bulk_modulus, mat.shear_modulus, mat.density,
                             mat.yield_stress, mat.hardening, 0.0, 0.0,
-                            np.zeros((1, len(X), 3)), bounds, np.zeros((1, el.N_ELEMENT_OUT)))
+                            np.zeros((1, len(X), 3)), bounds, np.zeros((1, el.N_ELEMENT_OUT)),
+                            np.ones(mesh.n_tets))
             x = x_new
         assert eps_p.mean() > 0.02                      # plastic flow everywhere
         pressure = -stress[:3].mean(axis=0)
@@ -227,3 +228,45 @@ def test_nodal_pressure_tet_relieves_volumetric_locking():
     locked, relieved = error[0.0], error[1.0]
     assert locked > 1.0 * mat.yield_stress
     assert relieved < 0.25 * locked
+
+
+def test_selective_mass_scaling_lifts_the_step_and_keeps_the_statics():
+    """fem.mass_scaling: the smallest tets get the density that lifts their stable step to the
+    target (exactly), the grains' mass and the reported density stay the true ones, and a slow
+    hydrostatic compression still gives K within 1 % with the energy balanced."""
+    L = 1e-3
+    mesh = el.box_tet_mesh(4, L, jitter=0.35, seed=4)
+    x0, tets = mesh.nodes, np.asarray(mesh.tets, np.int64)
+    length = el.characteristic_length(x0, tets)
+    fraction = 0.9
+    scale = el.mass_scale_factors(x0, tets, fraction)
+    target = fraction * np.median(length)
+    scaled = scale > 1.0
+    assert 0 < scaled.sum() < len(tets)
+    assert np.allclose(length[scaled] * np.sqrt(scale[scaled]), target, rtol=1e-12)
+    assert np.all(length[~scaled] >= target)
+    assert np.array_equal(el.mass_scale_factors(x0, tets, 0.0), np.ones(len(tets)))
+
+    c = ELASTIC_QUARTZ.wave_speed
+    transit = L / c
+    speed = 2e-3 * L / (60 * transit)
+    runs = {}
+    for f in (0.0, fraction):
+        solver = FemSolver(mesh, ELASTIC_QUARTZ,
+                           WallProgramme.triaxial(speed, ramp_time=20 * transit),
+                           fem(output_steps=5, mass_scaling=f))
+        solver.run(StopWhen(end_time=150 * transit))
+        runs[f] = solver
+    plain, fast = runs[0.0], runs[fraction]
+    # the first step is set by the smallest tet before, by the target after
+    ratio = fast.history.arrays()["dt"][1] / plain.history.arrays()["dt"][1]
+    assert ratio == pytest.approx(target / length.min(), rel=0.05)
+    assert fast.added_mass_fraction > 0.0 and plain.added_mass_fraction == 0.0
+    assert fast.grain_mass == plain.grain_mass
+    h = fast.history.arrays()
+    strain = np.log(h["box_size"][0].prod() / h["box_size"].prod(axis=1))
+    late = h["time"] > 50 * transit
+    K_fit = np.sum(h["pressure"][late] * strain[late]) / np.sum(strain[late] ** 2)
+    assert K_fit == pytest.approx(ELASTIC_QUARTZ.bulk_modulus, rel=0.01)
+    assert h["balance_error"][-1] < 0.01
+    assert h["density"][-1] == pytest.approx(QUARTZ.density * np.exp(strain[-1]), rel=1e-9)

@@ -76,11 +76,25 @@ def characteristic_length(x: np.ndarray, tets: np.ndarray) -> np.ndarray:
     return 1.0 / np.sqrt(np.einsum("eak,eak->e", g, g))
 
 
-def nodal_volumes(x: np.ndarray, tets: np.ndarray, n_nodes: int) -> np.ndarray:
-    """Lumped nodal volume: a quarter of every adjacent tet (m^3)."""
-    vol = np.zeros(n_nodes)
-    np.add.at(vol, tets.ravel(), np.repeat(tet_volumes(x, tets) / 4.0, 4))
-    return vol
+def nodal_volumes(x: np.ndarray, tets: np.ndarray, n_nodes: int,
+                  weight: np.ndarray | None = None) -> np.ndarray:
+    """Lumped nodal volume: a quarter of every adjacent tet (m^3), each tet's volume times
+    ``weight`` (per tet) when given."""
+    vol = tet_volumes(x, tets) if weight is None else tet_volumes(x, tets) * weight
+    return np.bincount(tets.ravel(), np.repeat(vol / 4.0, 4), minlength=n_nodes)
+
+
+def mass_scale_factors(x: np.ndarray, tets: np.ndarray, fraction: float) -> np.ndarray:
+    """Selective mass scaling (LS-DYNA DT2MS, applied once on the initial mesh): the density
+    factor s_e >= 1 of each tet that lifts its stable step l_e/c to ``fraction`` times the
+    median tet's, s_e = max(1, (fraction * median(l) / l_e)^2) (c scales as 1/sqrt(rho)).
+    ``fraction`` 0 = no scaling (ones). The few slivers a mesher leaves at the grains' cut
+    faces set the step of the whole run (l_min ~ 0.15-0.26 of the median); scaling them alone
+    adds a few parts per million of the mass (solver.added_mass_fraction reports it)."""
+    if fraction <= 0.0:
+        return np.ones(len(tets))
+    length = characteristic_length(x, tets)
+    return np.maximum(1.0, (fraction * np.median(length) / length) ** 2)
 
 
 def boundary_faces(tets: np.ndarray) -> np.ndarray:
@@ -186,8 +200,8 @@ def chunk_bounds(n: int, chunks: int) -> np.ndarray:
 # gives up on, and min() reductions and log() block it too (hence the reductions in the scatter
 # loop and the rate-form pressure).
 R_X, R_V, R_SIG, R_EP, R_VOL0, R_PN, R_F = 0, 12, 24, 30, 31, 32, 33
-R_DT, R_RATIO, R_MASK = 45, 46, 47
-N_ROWS = 48
+R_DT, R_RATIO, R_MASK, R_RHO = 45, 46, 47, 48
+N_ROWS = 49
 #: unsigned index constants: mixing np.uintp with a signed int gives a float in numba
 ONE, TWO, THREE = np.uintp(1), np.uintp(2), np.uintp(3)
 
@@ -374,7 +388,7 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
         w_int += mask * 0.5 * power * vol_mid * dt_prev
         w_pl += mask * vol_mid * dep * (flow + 0.5 * hardening * dep)
         # bulk viscosity (compression only) and the stable step
-        rho_cur = rho / ratio
+        rho_cur = rho * S[R_RHO * BLOCK + lane] / ratio   # mass-scaled density
         c_wave = np.sqrt(M / rho_cur)
         compress = min(tr_d, 0.0)
         q_visc = rho_cur * length * (q2 * length * compress * compress
@@ -410,7 +424,8 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
 
 @njit(parallel=True, **KERNEL_OPTIONS)
 def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev,
-                 K, G, rho, yield_stress, hardening, q1, q2, force_buf, bounds, out):
+                 K, G, rho, yield_stress, hardening, q1, q2, force_buf, bounds, out,
+                 density_scale):
     """One element pass of the explicit step at time n, with x = x^n and v = v^(n-1/2).
 
     For every tet: velocity gradient on the mid-step geometry x^(n-1/2) = x^n - dt/2 v (a rigid
@@ -418,6 +433,8 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
     sigma^(n-1) -> sigma^n (material.py), bulk viscosity q, internal force
     -V (sigma - q I) grad N_a at x^n scattered into this chunk's buffer ``force_buf[c]``, and the
     stable time step l / (Q + sqrt(Q^2 + c^2)) (LS-DYNA's formula with bulk viscosity).
+    ``density_scale`` (per tet, >= 1) multiplies rho in the wave speed and the viscosity: the
+    selective mass scaling of :func:`mass_scale_factors` (ones = none).
 
     ``nodal_weight`` 0.0: element pressure (rate form, p' = -K tr D); 1.0: the mean of the 4
     nodal pressures ``p_nodal`` (nodal-averaged pressure tet). ``bounds`` splits the tets into
@@ -496,6 +513,7 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
                     S[(R_SIG + k) * BLOCK + lane] = stress[k, e]
                 S[R_EP * BLOCK + lane] = eps_p[e]
                 S[R_VOL0 * BLOCK + lane] = vol0[e]
+                S[R_RHO * BLOCK + lane] = density_scale[e]
                 if use_nodal:
                     S[R_PN * BLOCK + lane] = 0.25 * (p_nodal[n0] + p_nodal[n1] + p_nodal[n2]
                                                      + p_nodal[n3])

@@ -230,8 +230,13 @@ class FemSolver:
             raise SimulationError(f"mesh: element {e} (body {int(self.tet_body[e])}) has volume "
                                   f"{self.vol0[e]:.3g} m^3; tets must be positively oriented")
         self.nodal_vol0 = el.nodal_volumes(x0, self.tets, len(x0))
-        self.mass = self.material.density * self.nodal_vol0
-        self.grain_mass = float(self.mass.sum())
+        # the grains' true mass (the density the run reports) and the lumped mass the dynamics
+        # use, which selective mass scaling raises on the few smallest tets (fem.mass_scaling)
+        self.grain_mass = float(self.material.density * self.nodal_vol0.sum())
+        self.density_scale = el.mass_scale_factors(x0, self.tets, fem.mass_scaling)
+        self.mass = self.material.density * el.nodal_volumes(x0, self.tets, len(x0),
+                                                             self.density_scale)
+        self.added_mass_fraction = float(self.mass.sum()) / self.grain_mass - 1.0
         # one chunk per thread; on small meshes the cost of waking threads (about 0.5 ms a step
         # on a loaded 2-core machine) exceeds the work, so they run on one thread
         n_chunks = chunks or fem.threads or \
@@ -271,7 +276,8 @@ class FemSolver:
     def solid_time_step(self) -> float:
         """The solid's proven stable step min(l / c) at the current positions, without bulk
         viscosity or safety factor (s); contact stiffness caps are sized against it."""
-        rho = self.material.density * self.vol0 / el.tet_volumes(self.state.x, self.tets)
+        rho = self.material.density * self.density_scale * self.vol0 / \
+            el.tet_volumes(self.state.x, self.tets)
         c = np.sqrt(self.material.constrained_modulus / rho)
         return float(np.min(el.characteristic_length(self.state.x, self.tets) / c))
 
@@ -331,7 +337,8 @@ class FemSolver:
                         self.nodal_weight, s.dt, mat.bulk_modulus, mat.shear_modulus,
                         mat.density, mat.yield_stress, mat.hardening,
                         fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic,
-                        self.force_buf, self.tet_bounds, self.element_out)
+                        self.force_buf, self.tet_bounds, self.element_out,
+                        self.density_scale)
         use_extra = bool(self.force_terms)
         if use_extra:
             self.f_extra.fill(0.0)

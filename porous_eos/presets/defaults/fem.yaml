@@ -5,5 +5,6 @@ fem:
   min_time_step_ratio: 0.01       # -, a step below 1 % of the first step stops the run
   bulk_viscosity_linear: 0.06     # -, Q1 (LS-DYNA default)
   bulk_viscosity_quadratic: 1.5   # -, Q2 (LS-DYNA default)
+  mass_scaling: 0.0               # -, selective mass scaling target (fraction of the median step)
   output_steps: 100               # steps between history rows
   threads: 0                      # 0 = numba's thread count
