@@ -51,6 +51,14 @@ def same_numbers(a, b) -> bool:
                               b.results[k]["tables"]["loading_pressure"]) for k in a.results)
 
 
+def cpu_share(outcome) -> str:
+    """Sum of the builds' CPU seconds over the sum of their wall seconds: 1 per thread on an
+    idle machine; below that, other jobs took the rest."""
+    cpu = sum(r["cpu_time_s"] for r in outcome.results.values())
+    wall = sum(r["wall_time_s"] for r in outcome.results.values())
+    return f"builds {wall:.1f} s wall, {cpu:.1f} s CPU ({cpu / wall:.2f} CPU per build)"
+
+
 def load() -> str:
     one, five, fifteen = os.getloadavg()
     return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {machine_cores()} cores"
@@ -85,14 +93,21 @@ def main():
     default_threads = numba.get_num_threads()
     one_core_per_task()
     serial_s, serial = timed_run(tasks, ExecutionSettings(workers=1, progress=False))
-    per_build = [r["wall_time_s"] for r in serial.results.values()]
-    print(f"serial (1 numba thread): {serial_s:7.1f} s  (builds {min(per_build):.1f}-"
-          f"{max(per_build):.1f} s)   [{load()}]")
+    print(f"serial (1 numba thread): {serial_s:7.1f} s  ({cpu_share(serial)})   [{load()}]")
 
     pool_s, pool = timed_run(tasks, ExecutionSettings(workers=args.workers, progress=False))
     print(f"pool of {args.workers} processes:      {pool_s:7.1f} s  speed-up "
           f"{serial_s / pool_s:.2f}x (bar 1.7x); same numbers: {same_numbers(serial, pool)}"
-          f"   [{load()}]")
+          f" ({cpu_share(pool)})   [{load()}]")
+
+    serial_cpu = sum(r["cpu_time_s"] for r in serial.results.values())
+    pool_cpu = sum(r["cpu_time_s"] for r in pool.results.values())
+    # on a machine shared with other jobs the wall times measure the other jobs too; the CPU
+    # seconds do not: the speed-up the pool reaches on idle cores is at most workers x this
+    print(f"  CPU accounting: serial {serial_cpu:.1f} s, pool {pool_cpu:.1f} s of CPU in the "
+          f"builds: efficiency {serial_cpu / pool_cpu:.2f}, so at most "
+          f"{args.workers * serial_cpu / pool_cpu:.2f}x on {args.workers} idle cores (without "
+          "the pool's start and the load imbalance of the last builds)")
 
     from dask.distributed import LocalCluster
     t0 = time.perf_counter()
@@ -105,13 +120,13 @@ def main():
           f"(+ {start_s:.1f} s to start the cluster); overhead against the pool "
           f"{dask_s - pool_s:+.1f} s ({(dask_s - pool_s) / pool_s:+.1%}), with the start "
           f"{dask_s + start_s - pool_s:+.1f} s; same numbers: {same_numbers(serial, dask)}"
-          f"   [{load()}]")
+          f" ({cpu_share(dask)})   [{load()}]")
 
     if args.threaded_serial:
         numba.set_num_threads(default_threads)
         threaded_s, threaded = timed_run(tasks, ExecutionSettings(workers=1, progress=False))
         print(f"serial ({default_threads} numba threads): {threaded_s:7.1f} s  pool speed-up "
-              f"over it {threaded_s / pool_s:.2f}x   [{load()}]")
+              f"over it {threaded_s / pool_s:.2f}x ({cpu_share(threaded)})   [{load()}]")
 
 
 if __name__ == "__main__":

@@ -497,7 +497,7 @@ def porosity_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_ca
 @click.option("--params", default="yield_stress,hardening", show_default=True,
               help="Material parameters to fit, comma-separated.")
 @click.option("--bounds", default=None, metavar="NAME=LO:HI,...",
-              help="Search bounds in Pa (defaults: yield_stress 5e6:5e8, hardening 1e7:1e12).")
+              help="Search bounds in Pa (defaults: yield_stress 1e6:1e9, hardening 1e7:1e12).")
 @click.option("--grid", default="5", show_default=True,
               help="Coarse grid points per parameter (log-spaced).")
 @click.option("--coarse-grains", default="12", show_default=True,

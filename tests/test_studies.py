@@ -198,8 +198,13 @@ def test_calibration_recovers_the_parameters_the_model_was_run_with():
     loading curve at 6 densities); the search starts from other values, on a grid that does not
     hold the true point. Both parameters are identifiable on this curve: near the initial density
     the pressure follows sigma_y (d ln P / d ln sigma_y ~ 0.4, d ln P / d ln beta ~ 0.16 at
-    1760 kg/m^3), near 2000 kg/m^3 beta (0.36 against 0.48)."""
-    cfg = tiny_config(simulation={"unloadings": 0})
+    1760 kg/m^3), near 2000 kg/m^3 beta (0.36 against 0.48).
+
+    The FEM settings are pinned like the material: selective mass scaling (fem.mass_scaling) adds
+    a scatter of about 1 % between the curves of nearby parameters at this resolution, which
+    leaves beta recoverable only to about 10 % (measured with 0.5: sigma_y +2.6 %, beta -9.3 %;
+    see the notes of issue 8); without it both come back within 3 %."""
+    cfg = tiny_config(simulation={"unloadings": 0}, fem={"mass_scaling": 0.0})
     densities = np.linspace(1700.0, 1980.0, 6)
     top = densities.max() * (1.0 + TOP_MARGIN)
     truth = run_task("loading", stage_config(cfg, 12, 8, top).to_dict())["loading"]

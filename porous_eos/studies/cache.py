@@ -4,14 +4,17 @@ A task's result is a tree of plain values (dicts, lists, arrays, numbers, string
 stored as nested HDF5 groups (one dataset per leaf) so that a cache file can be inspected with
 any HDF5 tool and loading it never runs code (unlike a pickle from a shared folder).
 
-The key is SHA-256 of (task kind, package version, resolved config). Keys of the config that only
-say *how* a task runs, not *what* it computes, are left out so that changing them keeps the
-cache: :data:`EXECUTION_ONLY_KEYS`.
+The key is SHA-256 of (task kind, package version, a fingerprint of the package's source,
+resolved config). The fingerprint (:func:`source_fingerprint`) makes an edited checkout (an
+editable install keeps its version number while its physics changes) recompute instead of
+reusing results of other code. Keys of the config that only say *how* a task runs, not *what*
+it computes, are left out so that changing them keeps the cache: :data:`EXECUTION_ONLY_KEYS`.
 """
 
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 from pathlib import Path
@@ -29,14 +32,25 @@ EXECUTION_ONLY_KEYS = (("mesh", "processes"), ("mesh", "cache"), ("mesh", "cache
 CACHE_FORMAT = "porous-eos-study-cache"
 
 
+@functools.lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """SHA-256 of every Python source file of the package (names and contents)."""
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def task_key(kind: str, config: dict) -> str:
-    """Hash of the task kind, the package version and the result-relevant config."""
+    """Hash of the task kind, the package version and source, and the result-relevant config."""
     from .. import __version__
     relevant = copy.deepcopy(config)
     for section, key in EXECUTION_ONLY_KEYS:
         relevant.get(section, {}).pop(key, None)
-    text = json.dumps({"kind": kind, "version": __version__, "config": relevant},
-                      sort_keys=True, default=float)
+    text = json.dumps({"kind": kind, "version": __version__, "source": source_fingerprint(),
+                       "config": relevant}, sort_keys=True, default=float)
     return hashlib.sha256(text.encode()).hexdigest()
 
 

@@ -52,7 +52,7 @@ from .execute import Task
 
 #: the parameters a calibration may fit, with default bounds (Pa); log space needs them > 0
 PARAMETER_BOUNDS = {
-    "yield_stress": (5.0e6, 5.0e8),
+    "yield_stress": (1.0e6, 1.0e9),
     "hardening": (1.0e7, 1.0e12),
     "shear_modulus": (1.0e9, 1.0e12),
     "bulk_modulus": (1.0e9, 1.0e12),
@@ -286,7 +286,7 @@ class Calibration:
     def _task(self, stage: str, x) -> Task:
         params = self._params(x)
         cfg = self.stages[stage].cfg.replace({"material": params})
-        label = ",".join(f"{n}={v:.6g}" for n, v in params.items())
+        label = ",".join(f"{n}={v:.12g}" for n, v in params.items())
         return Task(f"calibrate/{stage}/{label}", cfg.to_dict(), "loading")
 
     def evaluate(self, points) -> list[Evaluation]:
@@ -416,7 +416,8 @@ def write_material_file(path, cfg, result: CalibrationResult) -> Path:
     from ..io import atomic_path
 
     material = dataclasses.asdict(cfg.material)
-    material.update(result.best.params)
+    # six significant digits: far below what a calibration resolves, and readable
+    material.update({n: float(f"{v:.6g}") for n, v in result.best.params.items()})
     stages = {s.name: s for s in result.stages}
     counts = [f"{result.count('coarse')} on the coarse model ({stages['coarse'].describe()})"
               if "coarse" in stages and stages["coarse"] is not stages["fine"] else None,

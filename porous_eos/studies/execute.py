@@ -25,7 +25,8 @@ Failures
 
 Cache
     Every finished result is stored under the cache folder by :func:`cache.task_key` (kind,
-    package version, resolved config); a rerun takes it from there and runs nothing again.
+    package version and source fingerprint, resolved config); a rerun takes it from there and
+    runs nothing again.
 """
 
 from __future__ import annotations
@@ -170,7 +171,7 @@ class _InProcess:
             except Exception as exc:  # reported with the task's name, never a traceback
                 yield task, None, exc
 
-    def close(self):
+    def close(self, wait: bool = True):
         pass
 
 
@@ -207,9 +208,9 @@ class _LocalPool:
                 pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = None
 
-    def close(self):
+    def close(self, wait: bool = True):
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool.shutdown(wait=wait, cancel_futures=True)
             self._pool = None
 
 
@@ -250,13 +251,15 @@ class _Dask:
                         yield task, future.result(), None
                     except Exception as exc:  # lost while gathering
                         yield task, None, exc
-                else:
-                    yield task, None, future.exception() or TaskLost(f"status {future.status}")
+                elif future.status == "error":
+                    yield task, None, future.exception()
+                else:  # cancelled: the scheduler gave it up (e.g. every worker left)
+                    yield task, None, TaskLost(f"the cluster gave it up ({future.status})")
         finally:
             for future in futures:
                 future.release()
 
-    def close(self):
+    def close(self, wait: bool = True):
         self.client.close()
 
 
@@ -305,11 +308,12 @@ class TaskRunner:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, *_):
+        # after an error or Ctrl-C, do not wait for the simulations still running
+        self.close(wait=exc_type is None)
 
-    def close(self):
-        self._backend.close()
+    def close(self, wait: bool = True):
+        self._backend.close(wait)
 
     def run(self, tasks: list[Task], desc: str = "tasks", announce: bool = True) -> Outcome:
         """Run ``tasks`` (names unique); results in the order of ``tasks``. ``announce``: log

@@ -127,9 +127,12 @@ def run_task(kind: str, config: dict, parallel: bool = False) -> dict:
     cfg = build_config(config)
     if parallel:
         cfg = cfg.replace({"mesh": {"processes": 1}})
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix=f"porous-eos-{kind}-") as tmp:
         result = KINDS[kind](cfg, Path(tmp))
     result["wall_time_s"] = time.perf_counter() - t0
+    # CPU seconds of this process (all its threads): against the wall time, the share of the
+    # machine the task had (below 1 per thread on a machine shared with other jobs)
+    result["cpu_time_s"] = time.process_time() - cpu0
     result["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     return result
