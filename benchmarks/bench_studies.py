@@ -86,7 +86,9 @@ def main():
     print(f"model: {args.n} realizations (seeds {cfg.packing.seed}..{cfg.packing.seed + args.n - 1})"
           f" of {args.grains} grains, h = L/{args.elements_per_box}, loaded to "
           f"{args.target_density:g} kg/m^3 at {cfg.simulation.strain_rate:g} 1/s, "
-          f"{args.unloadings} unloadings; sigma_y 40 MPa, beta 400 MPa; no caches")
+          f"{args.unloadings} unloadings; sigma_y 40 MPa, beta 400 MPa; no caches; the rest "
+          f"from the draft preset (fem.mass_scaling {getattr(cfg.fem, 'mass_scaling', 0.0):g}, "
+          f"unloading_rate_factor {cfg.simulation.unloading_rate_factor:g})")
     print(f"before: {load()} (a shared machine: other jobs slow every figure below)")
 
     import numba
