@@ -16,7 +16,7 @@ from porous_eos.packing.model import Packing
 
 
 def test_default_peak_densities_spread_from_initial_to_target():
-    cfg = load_config()
+    cfg = load_config("paper")
     peaks = sm.peak_densities(cfg.simulation, 1650.0)
     assert len(peaks) == cfg.simulation.unloadings == 8
     assert peaks[-1] == cfg.simulation.target_density
@@ -68,23 +68,31 @@ def _cubic_packing(gap=1e-3):
 def _small_config(**simulation):
     # unloading_end_fraction 0: the branches must come down to zero pressure itself
     sim = dict(target_density=2750.0, rho_max=[2000.0, 2750.0], strain_rate=2.0e4,
-               unloading_end_fraction=0.0)
+               unloading_end_fraction=0.0, unloading_rate_factor=0.5)
     sim.update(simulation)
     return load_config("draft", overrides={
         "mesh": {"elements_per_box": 12, "cache": False, "processes": 1},
-        "fem": {"output_steps": 20},
+        "fem": {"output_steps": 20, "mass_scaling": 0.0},
         "simulation": sim})
 
 
 
-# Known defect, kept visible: the RVE response is still dynamic (grains rattle with a kinetic
-# energy of order 30 % of the wall work at the default rate, nothing damps it) and the penalty
-# contact at LS-DYNA's default stiffness is as compliant as the grains themselves. Beyond closure
-# the slope is then about half the solid's, and unloading ends with the box back at its initial
-# size before the pressure reaches zero. strict=True: the day the physics is right these tests
-# pass, xfail turns into a failure, and the marker must go.
+# Known defects, kept visible (measured 2026-12-14 on this 8-sphere cubic packing, h = L/12,
+# sigma_y 40 MPa, beta 400 MPa; the grains no longer rattle: kinetic/wall work < 0.1 %):
+# * beyond closure the slope is below the solid's: secant c 3029 m/s at h = L/12 and 3320 m/s at
+#   h = L/20 (2850-2900 kg/m^3, where sqrt(K/rho) = 3606 m/s). The grains interpenetrate: point
+#   sampling finds 1.1 % of the box inside two grains at 2800 kg/m^3 and 2.7 % at 2950 while
+#   pores remain (0.7 %), and a 5x stiffer penalty hardly changes it, so it is the node-to-surface
+#   contact's discretisation (faceted surfaces interleaving), which converges with h.
+# * unloading is not purely elastic: 10 % (rho_max 2009) and 18 % (rho_max 2764) of the loading's
+#   plastic work is added while unloading, spread along the branch (not at the turn-round).
+#   Re-yielding on unloading of heavily loaded elastic-plastic spheres is known (Kadin,
+#   Kligerman & Etsion 2006); whether the paper's "unloading is elastic" holds at this
+#   compaction is open.
+# strict=True: the day the physics passes, xfail turns into a failure, and the marker must go.
 PHYSICS_NOT_YET_QUASI_STATIC = pytest.mark.xfail(
-    strict=True, reason="RVE response still dynamic and contact too compliant (see above)")
+    strict=True, reason="contact interpenetration beyond closure; re-yielding on unloading "
+                        "(see above)")
 
 
 @pytest.fixture(scope="module")
