@@ -185,6 +185,15 @@ class SimulationConfig:
         min=0.0, max=10.0, min_exclusive=True)
     unloading_end_pressure: float = spec("an unloading run stops when the pressure falls to this",
                                          "Pa")
+    unloading_dwell: float = spec(
+        "the walls stop at rho_max and hold for this many elastic-wave crossings of the box "
+        "(L / c_L) before unloading, so that the overstress of the loading rate (grain "
+        "dynamics, bulk viscosity) relaxes and the branch starts from rest; 0 = turn round "
+        "at once", "-", min=0.0)
+    unloading_output_steps: int = spec(
+        "steps between history rows of the unloading runs: the elastic part of an unloading "
+        "(what gives c) spans a few hundred steps, finer than the loading's fem.output_steps",
+        min=1)
     unloading_end_fraction: float = spec(
         "... or to this fraction of its pressure at rho_max (rattling grains keep a small "
         "residual pressure; the fitter continues a branch linearly to zero)", "-",

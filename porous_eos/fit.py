@@ -394,6 +394,8 @@ class EosTables:
     #: build: {"loading": like loading_pressure, "sound_speed": like c_curve_c,
     #: "unloading": like surface_pressure}; see porous_eos.table and docs/eos_file.md
     spread: dict = field(default_factory=dict)
+    #: (rho_max kg/m^3, reason) of each unloading branch that gave no sound speed
+    sound_speed_skipped: list = field(default_factory=list)
 
     @property
     def solid_sound_speed(self) -> float:
@@ -510,8 +512,18 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
     loading_pressure = np.maximum.accumulate(loading_pressure)
 
     # -- sound speed ----------------------------------------------------------------------
-    speeds = [branch_sound_speed(h, cfg.sound_speed_drop_fraction, cfg.sound_speed_min_points)
-              for h in branches.unloading]
+    # a branch whose start is lost in noise (a low rho_max: a few MPa against the grains'
+    # dynamics) gives no slope; it is left out of c(rho_max), said in /quality, and the others
+    # carry the table. It still shapes the unloading surface below.
+    speeds, skipped = [], []
+    for h in branches.unloading:
+        try:
+            speeds.append(branch_sound_speed(h, cfg.sound_speed_drop_fraction,
+                                             cfg.sound_speed_min_points))
+        except FitError as exc:
+            skipped.append((float(h.rho_max), str(exc)))
+    if not speeds:
+        raise FitError(f"fit: no unloading branch gives a sound speed; the first: {skipped[0][1]}")
     rho_max = np.array([s.rho_max for s in speeds])
     c_raw = np.array([s.c for s in speeds])
     c_err = np.array([s.error for s in speeds])
@@ -573,6 +585,7 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
         "unloading_residual_rms_max": (max(s.residual_rms for s in shapes), "Pa"),
         "unloading_branches_extrapolated": (int(sum(s.extrapolated for s in shapes)), "1"),
         "sound_speed_rel_error_max": (float(np.max(c_err / c_raw)), "1"),
+        "sound_speed_branches_skipped": (len(skipped), "1"),
         "sound_speed_monotone_adjustment_max": (float(np.max(np.abs(c_mono - c_raw))), "m/s"),
         "loading_knot_max_error": (lk.max_error, "Pa"),
         "loading_knot_max_weighted_error": (lk.max_weighted_error, "1"),
@@ -583,4 +596,5 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
         "extension_start_density": (rho_last, "kg/m^3"),
         "extension_below_closure": (int(rho_last < rho_s), "1"),
     }
+    tables.sound_speed_skipped = skipped
     return tables

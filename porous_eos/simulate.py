@@ -92,6 +92,27 @@ def wall_programme(sim, box_length: float, speed_factor: float = 1.0, start_time
     return WallProgramme(np.array([start_time, start_time + ramp]), np.vstack([v_start, v]))
 
 
+def unloading_programme(sim, box_length: float, material, start_time: float,
+                        start_velocity) -> tuple[WallProgramme, float]:
+    """The walls of an unloading run and the time they start to unload (s): from
+    ``start_velocity`` at ``start_time`` to rest over the ramp, ``sim.unloading_dwell`` wave
+    crossings at rest, then out to the unloading velocity over the ramp. No dwell: straight
+    from the loading velocity to the unloading one (:func:`wall_programme`)."""
+    if sim.unloading_dwell <= 0:
+        return wall_programme(sim, box_length, sim.unloading_rate_factor, start_time=start_time,
+                              direction=-1.0, start_velocity=start_velocity), start_time
+    out = wall_programme(sim, box_length, sim.unloading_rate_factor, direction=-1.0)
+    crossing = box_length / np.sqrt(material.constrained_modulus / material.density)
+    # no ramp configured: a change of velocity within a millionth of a crossing
+    ramp = max(sim.ramp_strain / (sim.strain_rate * sim.unloading_rate_factor), 1e-6 * crossing)
+    stop = start_time + ramp
+    release = stop + sim.unloading_dwell * crossing
+    rest = np.zeros(6)
+    times = [start_time, stop, release, release + ramp]
+    velocities = [np.asarray(start_velocity, float), rest, rest, out.velocities[-1]]
+    return WallProgramme(np.array(times), np.vstack(velocities)), release
+
+
 def _solid_wall_box(mesh) -> tuple[np.ndarray, np.ndarray]:
     """Walls start on the faces of the periodic cell [0, L]^3, which the grain pieces fill."""
     return np.zeros(3), np.full(3, mesh.box_length)
@@ -340,11 +361,12 @@ def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
     (or the box is back at its initial size)."""
     sim = cfg.simulation
     state, _, _ = _load_state(checkpoint)
-    # the walls turn round smoothly: from their loading velocity to the unloading one
-    programme = wall_programme(sim, mesh.box_length, sim.unloading_rate_factor,
-                               start_time=state.time, direction=-1.0,
-                               start_velocity=state.wall_velocity)
-    solver = _new_solver(mesh, cfg, material, programme, lo, hi, state)
+    # the walls turn round smoothly: from their loading velocity to rest, hold there for the
+    # dwell (the loading's overstress relaxes), then out to the unloading velocity
+    programme, release = unloading_programme(sim, mesh.box_length, material, state.time,
+                                             state.wall_velocity)
+    unload_cfg = cfg.replace({"fem": {"output_steps": sim.unloading_output_steps}})
+    solver = _new_solver(mesh, unload_cfg, material, programme, lo, hi, state)
     p0 = solver.pressure()
     if not p0 > sim.unloading_end_pressure:
         raise SimulationError(f"unloading from ρmax {rho_max:.1f} kg/m^3: the pressure there is "
@@ -355,9 +377,13 @@ def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
     solver.run(StopWhen(pressure_at_most=end_pressure,
                         predicate=lambda s: s.density() <= initial_density))
     rows = solver.history.arrays()
-    # While the walls turn round the box still shrinks a little: that part is loading. The
-    # branch starts where the density peaks, and that peak is its rho_max.
-    turn = int(np.argmax(rows["density"]))
+    # While the walls turn round the box still shrinks a little: that part is loading, and the
+    # dwell is relaxation at constant density. The branch starts where the walls leave the
+    # dwell (the density peak when there is none), and the density there is its rho_max.
+    if release > state.time:
+        turn = int(np.searchsorted(rows["time"], release))
+    else:
+        turn = int(np.argmax(rows["density"]))
     rows = {name: values[turn:] for name, values in rows.items()}
     return to_branch_history(rows, rho_max=float(rows["density"][0]), attrs=dict(
         kind="unloading", rate_factor=sim.unloading_rate_factor, steps=int(rows["step"][-1]),

@@ -264,3 +264,24 @@ def test_fit_config_validation_is_one_line():
     data = merge(default_dict(), {"fit": {"sound_speed_drop_fraction": 0.0}})
     with pytest.raises(ConfigError, match="fit.sound_speed_drop_fraction"):
         build_config(data)
+
+
+def test_branch_without_a_slope_is_left_out_of_the_sound_speed(exact, cfg):
+    """An unloading branch whose pressure first rises (noise at a low rho_max) gives no sound
+    speed: it is left out and counted in /quality, the others give their exact c."""
+    b, truth = exact
+    first = b.unloading[0]
+    p0, p = first.pressure[0], first.pressure.copy()
+    early = p0 - p < 0.4 * (p0 - p.min())       # the first 40 % of the drop rises instead
+    p[early] = p0 + 0.3 * (p0 - p[early])
+    rising = History(time=first.time, density=first.density, pressure=p, rho_max=first.rho_max)
+    noisy = Branches(loading=b.loading, unloading=[rising] + b.unloading[1:],
+                     solid_density=b.solid_density, bulk_modulus=b.bulk_modulus)
+    t = fit_branches(noisy, cfg)
+    assert t.quality["sound_speed_branches_skipped"][0] == 1
+    assert [r for r, _ in t.sound_speed_skipped] == [first.rho_max]
+    np.testing.assert_allclose(t.sound_speed_rho_max, [h.rho_max for h in b.unloading[1:]])
+    only_rising = Branches(loading=b.loading, unloading=[rising], solid_density=b.solid_density,
+                           bulk_modulus=b.bulk_modulus)
+    with pytest.raises(FitError, match="no unloading branch gives a sound speed"):
+        fit_branches(only_rising, cfg)

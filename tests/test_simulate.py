@@ -164,3 +164,23 @@ def test_killed_run_resumes_to_the_same_curves(small_run, tmp_path, monkeypatch)
     np.testing.assert_array_equal(resumed.loading.density, reference.loading.density)
     for a, b in zip(resumed.unloading, reference.unloading):
         np.testing.assert_array_equal(a.pressure, b.pressure)
+
+
+def test_unloading_walls_stop_hold_and_reverse():
+    """With a dwell the walls decelerate to rest, hold for the configured wave crossings, then
+    unload at the unloading speed; the branch starts at the release time."""
+    from porous_eos.fem.material import Material
+    cfg = load_config(overrides={"simulation": {"unloading_dwell": 10.0}})
+    sim, material = cfg.simulation, Material.from_config(cfg.material)
+    box, t0 = 1e-3, 5e-6
+    v_load = sm.wall_programme(sim, box).velocity(1.0)
+    prog, release = sm.unloading_programme(sim, box, material, t0, v_load)
+    crossing = box / np.sqrt(material.constrained_modulus / material.density)
+    ramp = sim.ramp_strain / (sim.strain_rate * sim.unloading_rate_factor)
+    assert release == pytest.approx(t0 + ramp + 10.0 * crossing)
+    assert np.allclose(prog.velocity(t0), v_load)
+    assert np.allclose(prog.velocity(t0 + ramp + 0.5 * (release - t0 - ramp)), 0.0)
+    assert np.allclose(prog.velocity(release + 2 * ramp), -v_load * sim.unloading_rate_factor)
+    none = cfg.replace({"simulation": {"unloading_dwell": 0.0}}).simulation
+    _, at_once = sm.unloading_programme(none, box, material, t0, v_load)
+    assert at_once == t0

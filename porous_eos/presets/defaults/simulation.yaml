@@ -8,6 +8,12 @@ simulation:
   unloadings: 8              # the paper's Fig. 7 family
   unloading_rate_factor: 0.5 # unload at half the loading rate
   unloading_end_pressure: 0.0
+  unloading_dwell: 0.0           # wave crossings the walls hold at rho_max before unloading
+                                 #   (0 = none). Tried at 10 on the standard RVE: the RVE rings
+                                 #   on through the hold (P oscillates by a few %), so c(rho_max)
+                                 #   did not improve; off until damping exists
+  unloading_output_steps: 10     # steps between unloading history rows: the elastic drop that
+                                 #   gives c spans ~2 loading rows (measured, 80 grains h = L/24)
   unloading_end_fraction: 0.01   # ... or 1 % of the pressure at rho_max
   checkpoint_seconds: 60.0
   snapshots: []
