@@ -316,6 +316,9 @@ def branch_shape(branch: History, bins: int, zero_fraction: float) -> BranchShap
         # Ended under load: continue the last tenth of the branch linearly down to zero.
         k = max(3, len(p) // 10)
         slope, _ = _slope_fit(rho[-k:], p[-k:])
+        if not slope > 0 and rho[0] > rho[-1]:
+            # the tail is flat within the grains' rattling: continue with the branch's secant
+            slope = float((p[0] - p[-1]) / (rho[0] - rho[-1]))
         if not slope > 0:
             raise FitError(f"fit: {where}: ends at {p[-1]:g} Pa and its tail does not unload; "
                            "it cannot be extended to zero pressure")

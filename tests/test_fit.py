@@ -285,3 +285,16 @@ def test_branch_without_a_slope_is_left_out_of_the_sound_speed(exact, cfg):
                            bulk_modulus=b.bulk_modulus)
     with pytest.raises(FitError, match="no unloading branch gives a sound speed"):
         fit_branches(only_rising, cfg)
+
+
+def test_branch_ending_under_load_with_a_flat_tail_continues_along_its_secant():
+    """An unloading that ends (walls back at the initial box) still under load, its last tenth
+    flat within noise: the branch is continued to zero pressure along its secant."""
+    from porous_eos.fit import branch_shape
+    rho = np.linspace(2000.0, 1900.0, 101)
+    p = np.concatenate([np.linspace(10e6, 1e6, 90), np.full(11, 1e6)])
+    shape = branch_shape(History(time=np.arange(101.0), density=rho, pressure=p, rho_max=2000.0),
+                         200, 0.01)
+    secant = (10e6 - 1e6) / 100.0
+    assert shape.extrapolated
+    assert shape.rho_zero == pytest.approx(1900.0 - 1e6 / secant)
