@@ -45,23 +45,18 @@ def timed_loading(grains: int, elements_per_box: int, target: float, seed: int, 
                             sm.wall_programme(cfg.simulation, mesh.box_length), lo, hi)
     contact = solver.force_terms[0]
     spent = {"contact": 0.0, "rebuild": 0.0}
-    add_forces, rebuild = contact.add_forces, contact.rebuild
 
-    def timed_add_forces(*args, **kwargs):
-        t0 = time.perf_counter()
-        try:
-            return add_forces(*args, **kwargs)
-        finally:
-            spent["contact"] += time.perf_counter() - t0
+    def timed(method, key):
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                spent[key] += time.perf_counter() - t0
+        return wrapper
 
-    def timed_rebuild(*args, **kwargs):
-        t0 = time.perf_counter()
-        try:
-            return rebuild(*args, **kwargs)
-        finally:
-            spent["rebuild"] += time.perf_counter() - t0
-
-    contact.add_forces, contact.rebuild = timed_add_forces, timed_rebuild
+    contact.add_forces = timed(contact.add_forces, "contact")
+    contact.rebuild = timed(contact.rebuild, "rebuild")
     # compile outside the timing
     solver.run(StopWhen(steps=2))
     spent.update(contact=0.0, rebuild=0.0)

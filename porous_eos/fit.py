@@ -565,6 +565,7 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
         branch_rho_zero=np.array([s.rho_zero for s in shapes]),
         surface_density=np.zeros(0), surface_rho_max=np.zeros(0),
         surface_pressure=np.zeros((0, 0)),
+        sound_speed_skipped=skipped,
     )
     tables.surface_density = np.linspace(rho0, rho_top, cfg.surface_density_points)
     tables.surface_rho_max = np.linspace(rho0, rho_top, cfg.surface_rho_max_points)
@@ -599,5 +600,4 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
         "extension_start_density": (rho_last, "kg/m^3"),
         "extension_below_closure": (int(rho_last < rho_s), "1"),
     }
-    tables.sound_speed_skipped = skipped
     return tables

@@ -71,9 +71,8 @@ def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
 
     t0 = time.perf_counter()
     tables = fit_branches(branches, cfg.fit)
-    for rho_max, reason in tables.sound_speed_skipped:
-        log(f"fit: warning: no sound speed from the unloading at ρmax {rho_max:.1f} kg/m^3, "
-            f"left out of c(ρmax) ({reason.split(': ', 2)[-1]})")
+    for _, reason in tables.sound_speed_skipped:
+        log(f"warning: {reason}; the branch is left out of c(ρmax)")
     timings["fit_s"] = time.perf_counter() - t0
 
     energy_error = max([branches.loading.energy_balance_error()] +

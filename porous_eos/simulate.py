@@ -124,19 +124,16 @@ def _new_solver(mesh, cfg, material: Material, programme: WallProgramme, lo, hi,
     solid's stable step (contact.py: the cap keeps fem.time_step_safety valid)."""
     from .fem.contact import GrainContact
 
-    # the masses and stable step of the dynamics, mass scaling included (as FemSolver has them)
-    tets = np.ascontiguousarray(mesh.tets, dtype=np.int64)
-    density_scale = fem_element.mass_scale_factors(mesh.nodes, tets, cfg.fem.mass_scaling)
-    node_mass = material.density * fem_element.nodal_volumes(mesh.nodes, tets, len(mesh.nodes),
-                                                             density_scale)
-    contact = GrainContact.from_mesh(mesh, node_mass, material.bulk_modulus, cfg.contact)
-    solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi,
-                       force_terms=[contact], state=state)
+    solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi, state=state)
+    # the springs see the masses of the dynamics, mass scaling included
+    contact = GrainContact.from_mesh(mesh, solver.mass, material.bulk_modulus, cfg.contact)
     # sized on the undeformed mesh (as FemSolver.solid_time_step at t = 0), so a resumed run
     # and the unloading runs get the same springs as the loading run
     wave_speed = np.sqrt(material.constrained_modulus / material.density)
-    length = fem_element.characteristic_length(mesh.nodes, tets) * np.sqrt(density_scale)
+    length = fem_element.characteristic_length(mesh.nodes, solver.tets) * \
+        np.sqrt(solver.density_scale)
     contact.set_solid_time_step(float(np.min(length)) / wave_speed)
+    solver.add_force_term(contact)
     return solver
 
 

@@ -288,24 +288,11 @@ def fill_runs(cand_start, cand_tri, tri_body, node_run_start):
 
 
 @njit(cache=True, error_model="numpy")
-def max_sq_displacement(x, x_ref, snodes):
-    """Largest squared displacement of a surface node since the reference positions. Serial:
-    it is memory-bound and short, cheaper than waking threads (PERFORMANCE.md: a parallel region
-    costs far more than this loop when the machine is shared)."""
-    m = 0.0
-    for s in range(snodes.shape[0]):
-        node = snodes[s]
-        dx = x[node, 0] - x_ref[s, 0]
-        dy = x[node, 1] - x_ref[s, 1]
-        dz = x[node, 2] - x_ref[s, 2]
-        m = max(m, dx * dx + dy * dy + dz * dz)
-    return m
-
-
-@njit(cache=True, error_model="numpy")
 def surface_travel(x, x_ref, x_last, snodes):
     """(largest squared displacement of a surface node since the reference positions, largest
-    displacement since x_last); x_last is updated to x. One serial pass (as above)."""
+    displacement since x_last); x_last is updated to x. Serial: it is memory-bound and short,
+    cheaper than waking threads (PERFORMANCE.md: a parallel region costs far more than this
+    loop when the machine is shared)."""
     m_ref = 0.0
     m_last = 0.0
     for s in range(snodes.shape[0]):
@@ -714,11 +701,6 @@ class GrainContact:
         self._x_last = self._x_build.copy()
         self.travel = 0.0
         self.rebuilds += 1
-
-    def needs_rebuild(self, x) -> bool:
-        if self._x_build is None:
-            return True
-        return max_sq_displacement(x, self._x_build, self.snodes) > (0.5 * self.margin) ** 2
 
     # ---- per step ---------------------------------------------------------------------------
     #: key of this term's state in the solver's checkpoint (FemState.terms)

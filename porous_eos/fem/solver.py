@@ -266,10 +266,17 @@ class FemSolver:
                              wall_hi=hi.copy(), wall_velocity=programme.velocity(0.0),
                              wall_force=np.zeros(wl.N_WALLS), energy=energy)
         self.state = state
-        for term in self.force_terms:
-            name = getattr(term, "name", type(term).__name__)
-            if name in state.terms and hasattr(term, "restore_state"):
-                term.restore_state(state.terms[name])
+        terms, self.force_terms = self.force_terms, []
+        for term in terms:
+            self.add_force_term(term)
+
+    def add_force_term(self, term):
+        """Add an extra force term (module doc); its state is restored from the solver's state
+        when that holds one under the term's name (a resumed run)."""
+        name = getattr(term, "name", type(term).__name__)
+        if name in self.state.terms and hasattr(term, "restore_state"):
+            term.restore_state(self.state.terms[name])
+        self.force_terms.append(term)
 
     # ---- measured quantities ------------------------------------------------------------
 
