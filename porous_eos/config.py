@@ -180,8 +180,43 @@ class SimulationConfig:
     rho_max: list[float] = spec("peak densities to unload from; empty = unloadings spread evenly "
                                 "from the initial to the target density", "kg/m^3")
     unloadings: int = spec("number of peak densities when rho_max is empty", min=0, max=64)
+    unloading_method: str = spec(
+        "quasi_static: the walls stop at rho_max, the damped RVE settles, then the walls step "
+        "out in stairs, each followed by a damped hold to equilibrium (the branch is the "
+        "equilibrium points); continuous: the walls reverse at unloading_rate_factor times "
+        "the loading speed (the paper's runs; at hydrocode-scale RVEs the release wave, "
+        "rho c v, is of the order of the pressure itself)",
+        choices=("quasi_static", "continuous"))
+    unloading_stair_drops: list[float] = spec(
+        "quasi_static: pressure drop of each stair, as a fraction of the pressure at rho_max "
+        "(the last value repeats until the end pressure); fine first stairs resolve the "
+        "tangent that gives c", "-", min=0.0, min_exclusive=True, max=1.0, min_items=1)
+    unloading_stop_crossings: float = spec(
+        "quasi_static: the walls decelerate from the loading speed to rest over this many "
+        "elastic-wave crossings of the box (a quicker stop sends a release wave, rho c v, "
+        "that leaves the RVE below the loading curve)", "-", min=0.0)
+    unloading_min_settled_fraction: float = spec(
+        "quasi_static: a rho_max where the RVE at rest keeps less than this fraction of the "
+        "loading run's pressure gives no branch (the loading pressure there was the grains' "
+        "dynamics; a slope at a few kPa is noise); it is left out with a warning", "-",
+        min=0.0, max=1.0)
+    unloading_hold_tolerance: float = spec(
+        "quasi_static: a hold ends when the pressure changes by less than this fraction of "
+        "the stair's pressure drop over each of two half crossings in a row (a crossing is "
+        "L / c_L, the solid's elastic wave across the box)", "-",
+        min=0.0, min_exclusive=True, max=0.5)
+    unloading_hold_crossings: float = spec(
+        "quasi_static: the longest hold, in wave crossings; a hold that does not settle in "
+        "it is counted in the branch's unsettled_holds", "-", min=1.0)
+    unloading_stair_crossings: float = spec(
+        "quasi_static: the time the walls take for one stair, in wave crossings (a smooth "
+        "triangular velocity pulse)", "-", min=0.1)
+    unloading_max_stairs: int = spec(
+        "quasi_static: at most this many stairs per branch (the fitter continues a branch "
+        "that ends under load)", min=2, max=1000)
     unloading_rate_factor: float = spec(
-        "unloading strain rate over the loading one (slower unloading = less inertia in c)", "-",
+        "continuous: unloading strain rate over the loading one (slower unloading = less "
+        "inertia in c)", "-",
         min=0.0, max=10.0, min_exclusive=True)
     unloading_end_pressure: float = spec("an unloading run stops when the pressure falls to this",
                                          "Pa")
@@ -190,8 +225,16 @@ class SimulationConfig:
         "(L / c_L) before unloading, so that the overstress of the loading rate (grain "
         "dynamics, bulk viscosity) relaxes and the branch starts from rest; 0 = turn round "
         "at once", "-", min=0.0)
+    loading_damping: float = spec(
+        "local damping coefficient of the loading run (fem/solver.py: each node's force "
+        "reduced by this times its magnitude against the velocity; removes the ringing, "
+        "vanishes in equilibrium); 0 = undamped, the paper's set-up", "-", min=0.0, max=0.95)
+    unloading_damping: float = spec(
+        "local damping coefficient of the unloading runs (hold and unloading): the unloading "
+        "sound speed is the slope of a quasi-static branch, which the undamped RVE, ringing "
+        "after the walls turn round, does not give", "-", min=0.0, max=0.95)
     unloading_output_steps: int = spec(
-        "steps between history rows of the unloading runs: the elastic part of an unloading "
+        "continuous: steps between history rows of the unloading runs: the elastic part of an unloading "
         "(what gives c) spans a few hundred steps, finer than the loading's fem.output_steps",
         min=1)
     unloading_end_fraction: float = spec(

@@ -77,9 +77,16 @@ def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
 
     energy_error = max([branches.loading.energy_balance_error()] +
                        [b.energy_balance_error() for b in branches.unloading])
+    # quasi-static unloading: holds that ran out of time before the pressure settled
+    unsettled = sum(int(b.attrs.get("unsettled_holds", 0)) for b in branches.unloading)
+    if unsettled:
+        log(f"warning: {unsettled} unloading holds did not settle within "
+            f"simulation.unloading_hold_crossings = {cfg.simulation.unloading_hold_crossings:g}; "
+            "their branch points are not equilibrium states")
     quality = {"energy_balance_error": (energy_error, "1"),
                "added_mass_fraction": (branches.loading.attrs.get("added_mass_fraction", 0.0),
-                                       "1")}
+                                       "1"),
+               "unloading_unsettled_holds": (unsettled, "1")}
     for name, seconds in timings.items():
         quality[f"wall_time_{name}"] = (seconds, "s")
     write_eos_file(out, config=cfg, packing=packing, mesh_summary=mesh, branches=branches,

@@ -2,10 +2,14 @@
 
 One *loading* run compresses the RVE with rigid walls at a constant strain rate up to
 ``simulation.target_density``; on its way it saves the full solver state at every peak density
-ρmax. From each of those checkpoints an independent *unloading* run reverses the walls (at
-``unloading_rate_factor`` times the loading speed) until the pressure falls to
+ρmax. From each of those checkpoints an independent *unloading* run takes the pressure down to
 ``unloading_end_pressure`` or to ``unloading_end_fraction`` of its value at ρmax (the grains come
-apart, or the walls leave them), at the latest when the box is back at its initial size.
+apart, or the walls leave them), at the latest when the box is back at its initial size. By
+default (``unloading_method: quasi_static``) the walls stop, the RVE settles under local
+damping, and the walls step out in stairs with a damped hold to equilibrium after each: the
+branch is a list of equilibrium states, whose first slope is the sound speed (see "Quasi-static
+unloading" below for why). ``continuous`` reverses the walls at ``unloading_rate_factor`` times
+the loading speed, as the paper does.
 
 Work folder and resume. Everything a long run must not lose lives in a work folder beside the
 output (``<out>.work/``)::
@@ -119,12 +123,13 @@ def _solid_wall_box(mesh) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _new_solver(mesh, cfg, material: Material, programme: WallProgramme, lo, hi,
-                state: FemState | None = None) -> FemSolver:
+                state: FemState | None = None, damping: float = 0.0) -> FemSolver:
     """A solver with the grain-grain contact term, its penalty stiffness capped against the
     solid's stable step (contact.py: the cap keeps fem.time_step_safety valid)."""
     from .fem.contact import GrainContact
 
-    solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi, state=state)
+    solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi, state=state,
+                       damping=damping)
     # the springs see the masses of the dynamics, mass scaling included
     contact = GrainContact.from_mesh(mesh, solver.mass, material.bulk_modulus, cfg.contact)
     # sized on the undeformed mesh (as FemSolver.solid_time_step at t = 0), so a resumed run
@@ -192,6 +197,9 @@ def _load_state(path: Path):
                               if isinstance(d, h5py.Dataset) else None)
         rows = {n: list(d[()]) for n, d in f["history"].items()}
         extra = dict(f.attrs)
+    # a checkpoint from before local damping existed: none was done
+    if rows and "damping" not in rows:
+        rows["damping"] = [0.0] * len(rows["time"])
     return FemState.from_arrays(arrays), FemHistory(rows), extra
 
 
@@ -203,7 +211,7 @@ def to_branch_history(fem_rows: dict, rho_max=None, attrs=None) -> History:
     """The solver's history arrays as a :class:`~porous_eos.branches.History`. Energies are
     renamed so that ``external_work`` (wall work + initial kinetic energy) balances the rest."""
     energies = {EXTERNAL_WORK: fem_rows["wall_work"]}
-    for name in ("kinetic", "elastic", "plastic", "viscous", "contact"):
+    for name in ("kinetic", "elastic", "plastic", "viscous", "contact", "damping"):
         energies[name] = fem_rows[name]
     return History(time=fem_rows["time"], density=fem_rows["density"],
                    pressure=fem_rows["pressure"], wall_forces=fem_rows["wall_force"],
@@ -290,11 +298,13 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     attrs = dict(mode=sim.mode, strain_rate=sim.strain_rate, kind="loading")
     if resume and latest.exists():
         state, history, extra = _load_state(latest)
-        solver = _new_solver(mesh, cfg, material, programme, lo, hi, state)
+        solver = _new_solver(mesh, cfg, material, programme, lo, hi, state,
+                             damping=sim.loading_damping)
         solver.history = history
         log(f"resuming the loading run at step {state.step}, ρ {solver.density():.1f} kg/m^3")
     else:
-        solver = _new_solver(mesh, cfg, material, programme, lo, hi)
+        solver = _new_solver(mesh, cfg, material, programme, lo, hi,
+                             damping=sim.loading_damping)
     chunk = CHUNK_OUTPUT_ROWS * cfg.fem.output_steps
     stops = sorted(set(peaks) | {sim.target_density} |
                    {r for r in snapshots if r <= sim.target_density})
@@ -337,8 +347,12 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
             with h5py.File(done, "r") as f:
                 unloading.append(History.read_group(f["unloading"], str(done)))
             continue
-        branch = _unload(mesh, cfg, material, work.file(_peak_name(peaks, rho_max)), rho_max,
-                         initial_density, lo, hi)
+        try:
+            branch = _unload(mesh, cfg, material, work.file(_peak_name(peaks, rho_max)),
+                             rho_max, initial_density, lo, hi)
+        except NoBranch as exc:
+            log(f"warning: {exc}; ρmax {rho_max:.1f} kg/m^3 is left out")
+            continue
         with atomic_h5(done) as f:
             branch.write_group(f.create_group("unloading"))
         unloading.append(branch)
@@ -354,6 +368,26 @@ def _peak_name(peaks, rho_max) -> str:
 
 
 def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo, hi) -> History:
+    """One unloading branch from the state at ``rho_max``, by ``simulation.unloading_method``."""
+    if cfg.simulation.unloading_method == "continuous":
+        return _unload_continuous(mesh, cfg, material, checkpoint, rho_max, initial_density,
+                                  lo, hi)
+    return _unload_quasi_static(mesh, cfg, material, checkpoint, rho_max, initial_density,
+                                lo, hi)
+
+
+def _unloadable(p0, sim, rho_max) -> float:
+    """The end pressure of an unloading from ``p0`` (Pa); refuses a branch with nothing to
+    unload."""
+    if not p0 > sim.unloading_end_pressure:
+        raise SimulationError(f"unloading from ρmax {rho_max:.1f} kg/m^3: the pressure there is "
+                              f"{p0:.3g} Pa, not above simulation.unloading_end_pressure; no "
+                              "branch to unload")
+    return max(sim.unloading_end_pressure, sim.unloading_end_fraction * p0)
+
+
+def _unload_continuous(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
+                       hi) -> History:
     """Reverse the walls from the state at ``rho_max`` until the pressure drops to the end value
     (or the box is back at its initial size)."""
     sim = cfg.simulation
@@ -363,14 +397,11 @@ def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
     programme, release = unloading_programme(sim, mesh.box_length, material, state.time,
                                              state.wall_velocity)
     unload_cfg = cfg.replace({"fem": {"output_steps": sim.unloading_output_steps}})
-    solver = _new_solver(mesh, unload_cfg, material, programme, lo, hi, state)
+    solver = _new_solver(mesh, unload_cfg, material, programme, lo, hi, state,
+                         damping=sim.unloading_damping)
     p0 = solver.pressure()
-    if not p0 > sim.unloading_end_pressure:
-        raise SimulationError(f"unloading from ρmax {rho_max:.1f} kg/m^3: the pressure there is "
-                              f"{p0:.3g} Pa, not above simulation.unloading_end_pressure; no "
-                              "branch to unload")
     # the walls never need to go further out than the initial box
-    end_pressure = max(sim.unloading_end_pressure, sim.unloading_end_fraction * p0)
+    end_pressure = _unloadable(p0, sim, rho_max)
     solver.run(StopWhen(pressure_at_most=end_pressure,
                         predicate=lambda s: s.density() <= initial_density))
     rows = solver.history.arrays()
@@ -383,5 +414,151 @@ def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
         turn = int(np.argmax(rows["density"]))
     rows = {name: values[turn:] for name, values in rows.items()}
     return to_branch_history(rows, rho_max=float(rows["density"][0]), attrs=dict(
-        kind="unloading", rate_factor=sim.unloading_rate_factor, steps=int(rows["step"][-1]),
-        checkpoint_rho_max=rho_max))
+        kind="unloading", method="continuous", rate_factor=sim.unloading_rate_factor,
+        steps=int(rows["step"][-1]), checkpoint_rho_max=rho_max))
+
+
+# --------------------------------------------------------------------------------------------
+# Quasi-static unloading: stop, settle, stairs
+# --------------------------------------------------------------------------------------------
+#
+# Why not simply reverse the walls. The elastic part of an unloading is a strain of
+# P / (rho c^2), a few 1e-3; at the loading's strain rate the walls cover it in about one
+# crossing of the granular wave, and pulling a wall away at speed v drops the stress next to it
+# by the impedance rho c v (the 80-grain RVE of 0.5 mm sand at ρ 2250 kg/m^3: ~45 MPa at
+# 10 m/s, of a 80 MPa pressure). The continuous branch is then a release wave, not the
+# material's unloading curve, and its slope is no sound speed. Slowing the walls until the
+# branch is quasi-static costs hundreds of crossings; instead the walls stop, the RVE settles
+# under local damping (fem/solver.py) and the walls then step out in small stairs, each
+# followed by a damped hold until the pressure no longer changes. Every branch point is an
+# equilibrium state, which is what a quasi-static unloading test measures.
+
+class NoBranch(SimulationError):
+    """An unloading with nothing to unload: at rest the RVE carries no pressure at that ρmax."""
+
+
+def _crossing_time(box_length: float, material) -> float:
+    """One crossing of the box by the solid's elastic wave, L / c_L (s): the time unit of the
+    holds (the granular wave is slower, so a hold spans fewer of its crossings)."""
+    return box_length / np.sqrt(material.constrained_modulus / material.density)
+
+
+def _hold(solver: FemSolver, crossing: float, tolerance_pa: float,
+          max_crossings: float) -> tuple[bool, int]:
+    """Walls at rest: run until the pressure changes by less than ``tolerance_pa`` over each of
+    two half crossings in a row (one calm sample could be an oscillation's turning point), at
+    most ``max_crossings``; (settled, crossings held)."""
+    previous, calm = solver.pressure(), 0
+    for n in range(1, int(np.ceil(2 * max_crossings)) + 1):
+        solver.run(StopWhen(end_time=solver.state.time + 0.5 * crossing))
+        p = solver.pressure()
+        calm = calm + 1 if abs(p - previous) < tolerance_pa else 0
+        if calm == 2:
+            return True, 0.5 * n
+        previous = p
+    return False, 0.5 * n
+
+
+def _stair_programme(sim, start_time: float, duration: float, box_size, density: float,
+                     new_density: float) -> WallProgramme:
+    """Moving walls out so that the bulk density goes from ``density`` to ``new_density``: a
+    triangular velocity pulse over ``duration`` (rest at both ends, no shock)."""
+    axes = (0, 1, 2) if sim.mode == "triaxial" else (0,)
+    stretch = (density / new_density) ** (1.0 / len(axes))
+    v = np.zeros(6)
+    for k in axes:
+        v[2 * k + 1] = 2.0 * box_size[k] * (stretch - 1.0) / duration
+    rest = np.zeros(6)
+    return WallProgramme(np.array([start_time, start_time + 0.5 * duration,
+                                   start_time + duration]), np.vstack([rest, v, rest]))
+
+
+def _unload_quasi_static(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
+                         hi) -> History:
+    """Stop at ``rho_max``, settle, then stairs of pressure drops ``unloading_stair_drops`` (of
+    the settled pressure), each density step chosen from the slope the last stair measured;
+    the branch is the settled state after the stop and after every stair."""
+    sim = cfg.simulation
+    state, history, _ = _load_state(checkpoint)
+    crossing = _crossing_time(mesh.box_length, material)
+    # the walls decelerate linearly (within a millionth of a crossing at 0)
+    ramp = max(sim.unloading_stop_crossings, 1e-6) * crossing
+    stop = WallProgramme(np.array([state.time, state.time + ramp]),
+                         np.vstack([state.wall_velocity, np.zeros(6)]))
+    solver = _new_solver(mesh, cfg, material, stop, lo, hi, state,
+                         damping=sim.unloading_damping)
+    p_loading = solver.pressure()
+    _unloadable(p_loading, sim, rho_max)
+    solver.run(StopWhen(end_time=float(stop.times[-1])))
+    drops = sim.unloading_stair_drops
+    # settled: the pressure moves by less than a small part of the next stair's drop
+    tolerance = sim.unloading_hold_tolerance * drops[0] * max(p_loading, 1.0)
+    settled, held = _hold(solver, crossing, tolerance, sim.unloading_hold_crossings)
+    unsettled, holds = int(not settled), [held]
+    picks = [len(solver.history) - 1]
+    p_top = solver.pressure()
+    if not p_top > max(sim.unloading_end_pressure,
+                       sim.unloading_min_settled_fraction * p_loading):
+        raise NoBranch(f"unloading from ρmax {rho_max:.1f} kg/m^3: the RVE settled at rest to "
+                       f"{p_top:.3g} Pa (from {p_loading:.3g} Pa while loading, "
+                       "simulation.unloading_min_settled_fraction "
+                       f"{sim.unloading_min_settled_fraction:g}): the loading pressure there "
+                       "was the grains' dynamics")
+    end_pressure = _unloadable(p_top, sim, rho_max)
+
+    # The first density step assumes the solid's stiffness, K / rho_s (the stiffest a branch
+    # can be: the first stair then undershoots its drop, and a short first stair is what the
+    # tangent at rho_max needs); later ones the slope the last stair measured, within a factor
+    # 3 of the step before.
+    solid_slope = material.bulk_modulus / material.density
+    slope, step, top_slope, collapses, k = solid_slope, None, None, 0, 0
+    for _ in range(sim.unloading_max_stairs):
+        rho, p = solver.density(), solver.pressure()
+        # near the end the drop asked for is what is left above the end pressure
+        target = min(drops[min(k, len(drops) - 1)] * p_top, p - 0.5 * end_pressure)
+        new_step = target / slope
+        step = new_step if step is None else float(np.clip(new_step, step / 3.0, 3.0 * step))
+        new_density = max(rho - step, initial_density)
+        start = solver.state.time
+        solver.programme = _stair_programme(sim, start, sim.unloading_stair_crossings * crossing,
+                                            solver.state.wall_hi - solver.state.wall_lo, rho,
+                                            new_density)
+        solver.run(StopWhen(end_time=start + sim.unloading_stair_crossings * crossing))
+        settled, held = _hold(solver, crossing, sim.unloading_hold_tolerance * target,
+                              sim.unloading_hold_crossings)
+        unsettled += int(not settled)
+        holds.append(held)
+        picks.append(len(solver.history) - 1)
+        measured = (p - solver.pressure()) / max(rho - solver.density(), 1e-300)
+        if k == 0 and p - solver.pressure() > 2.0 * target and collapses < 3:
+            # The first stair assumed the solid's stiffness, so an elastic response cannot
+            # overshoot its drop: the grains rearranged (near jamming a frictionless packing is
+            # marginally stable and a small release lets it slip). The branch starts again from
+            # the state they slipped into, which is the one a reload would find.
+            collapses += 1
+            picks, p_top = [len(solver.history) - 1], solver.pressure()
+            if not p_top > max(sim.unloading_end_pressure,
+                               sim.unloading_min_settled_fraction * p_loading):
+                raise NoBranch(f"unloading from ρmax {rho_max:.1f} kg/m^3: the grains slipped "
+                               f"to {p_top:.3g} Pa at the first stair (from {p_loading:.3g} Pa "
+                               "while loading); nothing to unload")
+            end_pressure = _unloadable(p_top, sim, rho_max)
+            slope, step = solid_slope, None
+            continue
+        k += 1
+        # a stair that did not lower the pressure (contacts opening, rattlers): take longer ones
+        slope = measured if measured > 0 else slope / 3.0
+        top_slope = top_slope or slope
+        if solver.pressure() <= end_pressure or solver.density() <= initial_density * (1 + 1e-9):
+            break
+        # the foot: the grains have come apart but for a small residual pressure of flattened
+        # contacts, which falls ever more slowly; the fitter continues the branch to zero
+        if solver.pressure() < 0.1 * p_top and slope < 0.05 * top_slope:
+            break
+    rows = {name: values[picks] for name, values in solver.history.arrays().items()}
+    return to_branch_history(rows, rho_max=float(rows["density"][0]), attrs=dict(
+        kind="unloading", method="quasi_static", steps=int(solver.state.step),
+        checkpoint_rho_max=rho_max, loading_pressure=p_loading,
+        settled_pressure=p_top, unsettled_holds=unsettled, stairs=len(picks) - 1,
+        collapses=collapses,
+        hold_crossings=[float(h) for h in holds]))

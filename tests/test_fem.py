@@ -10,7 +10,7 @@ from porous_eos.errors import ConfigError, SimulationError
 from porous_eos.fem import reference
 from porous_eos.fem.element import box_tet_mesh, characteristic_length, renumber_for_locality
 from porous_eos.fem.material import Material
-from porous_eos.fem.solver import FemSolver, FemState, StopWhen
+from porous_eos.fem.solver import ENERGY_NAMES, FemSolver, FemState, StopWhen
 from porous_eos.fem.walls import WallProgramme
 
 CFG = load_config()
@@ -38,9 +38,11 @@ def rel_diff(a, b):
     return np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(np.max(np.abs(b)), 1e-300)
 
 
-@pytest.mark.parametrize("element", ["tet4", "tet4_nodal_pressure"])
-def test_kernels_equal_numpy_reference(element):
+@pytest.mark.parametrize("element, damping", [("tet4", 0.0), ("tet4_nodal_pressure", 0.0),
+                                              ("tet4", 0.7)])
+def test_kernels_equal_numpy_reference(element, damping):
     solver = plastic_problem(element)
+    solver.damping = damping
     ref = solver.state.copy()
     for _ in range(25):
         solver.step()
@@ -50,6 +52,9 @@ def test_kernels_equal_numpy_reference(element):
     for name in ("x", "v", "stress", "eps_p", "wall_lo", "wall_hi"):
         assert rel_diff(getattr(s, name), getattr(ref, name)) < 1e-9, name
     assert rel_diff(s.energy[:5], ref.energy[:5]) < 1e-9
+    damping_energy = s.energy[ENERGY_NAMES.index("damping")]
+    assert (damping_energy > 0) == (damping > 0)
+    assert damping_energy == pytest.approx(ref.energy[ENERGY_NAMES.index("damping")], rel=1e-9)
     assert rel_diff(s.wall_force, ref.wall_force) < 1e-9
     assert s.dt == pytest.approx(ref.dt, rel=1e-12)
 

@@ -150,6 +150,49 @@ def test_hydrostatic_compression_gives_bulk_modulus():
     assert h["density"][-1] == pytest.approx(QUARTZ.density * np.exp(strain[-1]), rel=1e-9)
 
 
+def _hydrostatic_hold(damping, transits):
+    """An elastic cube squeezed by 0.3 % in a triangular wall pulse of four transit times (too
+    quick to be quasi-static: it rings), then held for ``transits`` in all."""
+    L = 1e-3
+    mesh = el.box_tet_mesh(4, L, jitter=0.2, seed=1)
+    transit = L / ELASTIC_QUARTZ.wave_speed
+    speed = 2 * 3e-3 * L / (4 * transit)
+    prog = WallProgramme(np.array([0.0, 2 * transit, 4 * transit]),
+                         np.array([[0.0] * 6, [0, -speed] * 3, [0.0] * 6]))
+    solver = FemSolver(mesh, ELASTIC_QUARTZ, prog, fem(output_steps=5), damping=damping)
+    solver.run(StopWhen(end_time=transits * transit))
+    return solver
+
+
+def test_local_damping_settles_to_the_static_answer_and_books_its_energy():
+    damped, undamped = _hydrostatic_hold(0.7, 40), _hydrostatic_hold(0.0, 40)
+    for solver in (damped, undamped):
+        box = solver.state.wall_hi - solver.state.wall_lo
+        strain = np.log(1e-9 / box.prod())                  # ln(V0/V), V0 = (1 mm)^3
+        static = ELASTIC_QUARTZ.bulk_modulus * strain
+        solver.p_error = abs(solver.pressure() - static) / static
+        solver.e = solver.energies()
+        assert solver.e["balance_error"] < 0.01
+    # damped: at rest and at the static pressure; the ringing's energy went into 'damping'
+    assert damped.p_error < 1e-6
+    assert damped.e["kinetic"] < 1e-12 * damped.e["internal"]
+    assert damped.e["damping"] > 0.1 * damped.e["internal"]
+    # the undamped cube still rings (bulk viscosity alone damps it slowly): off the static
+    # answer by ~7e-4 after the same hold
+    assert undamped.p_error > 100 * damped.p_error
+    assert undamped.e["kinetic"] > 100 * damped.e["kinetic"] and undamped.e["damping"] == 0.0
+
+
+def test_local_damping_does_not_touch_a_body_in_equilibrium():
+    """A cube pre-stressed to its exact static state between fixed walls stays there: the
+    damping force is a fraction of the unbalanced force, which is zero."""
+    solver = _hydrostatic_hold(0.7, 60)
+    x, p = solver.state.x.copy(), solver.pressure()
+    solver.run(StopWhen(steps=200))
+    assert np.max(np.abs(solver.state.x - x)) < 1e-6 * 1e-3 * 1e-3
+    assert solver.pressure() == pytest.approx(p, rel=1e-6)
+
+
 def test_uniaxial_stress_flow_follows_linear_hardening():
     L = 1e-3
     mesh = el.box_tet_mesh(3, L, jitter=0.2, seed=2)

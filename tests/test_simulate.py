@@ -84,11 +84,12 @@ def _small_config(**simulation):
 #   sampling finds 1.1 % of the box inside two grains at 2800 kg/m^3 and 2.7 % at 2950 while
 #   pores remain (0.7 %), and a 5x stiffer penalty hardly changes it, so it is the node-to-surface
 #   contact's discretisation (faceted surfaces interleaving), which converges with h.
-# * unloading is not purely elastic: 10 % (rho_max 2009) and 18 % (rho_max 2764) of the loading's
-#   plastic work is added while unloading, spread along the branch (not at the turn-round).
-#   Re-yielding on unloading of heavily loaded elastic-plastic spheres is known (Kadin,
-#   Kligerman & Etsion 2006); whether the paper's "unloading is elastic" holds at this
-#   compaction is open.
+# * unloading is not purely elastic: with the quasi-static stairs 5.9 % (rho_max 2023) and 23 %
+#   (rho_max 2784) of the loading's plastic work is added while unloading (10 % and 18 % with
+#   the continuous reversal), in the lower half of each branch: the first 20 % of the pressure
+#   drop, which gives c, adds 0 and 0.7 % (test_the_top_of_each_unloading_is_elastic). Reverse
+#   yielding on unloading of heavily loaded elastic-plastic spheres is known (Kadin, Kligerman &
+#   Etsion 2006); whether the paper's "unloading is elastic" holds at this compaction is open.
 # strict=True: the day the physics passes, xfail turns into a failure, and the marker must go.
 PHYSICS_NOT_YET_QUASI_STATIC = pytest.mark.xfail(
     strict=True, reason="contact interpenetration beyond closure; re-yielding on unloading "
@@ -121,15 +122,30 @@ def test_full_closure_gives_the_solid_bulk_response(small_run):
 def test_unloading_is_elastic_and_returns_to_zero_pressure(small_run):
     cfg, _, branches = small_run
     for branch, checkpoint in zip(branches.unloading, (2000.0, 2750.0)):
-        # the branch starts at its peak density, a little past the checkpoint (walls turn round)
-        assert checkpoint <= branch.rho_max == branch.density.max() < checkpoint * 1.01
+        # the branch starts at its peak density, a little past the checkpoint (the walls
+        # decelerate over simulation.unloading_stop_crossings)
+        assert checkpoint <= branch.rho_max == branch.density.max() < checkpoint * 1.02
     for branch in branches.unloading:
         assert branch.pressure[0] > 1e6
-        assert branch.pressure[-1] <= cfg.simulation.unloading_end_pressure
+        # down to its foot: flattened contacts keep a residual pressure of a few per cent
+        assert branch.pressure[-1] <= 0.05 * branch.pressure[0]
         plastic = branch.energies["plastic"]
         # no new plastic work while unloading (paper section 3.3): < 1 % of what loading did
         assert plastic[-1] - plastic[0] < 0.01 * plastic[0]
         assert branch.energy_balance_error() < 0.02
+
+
+@pytest.mark.slow
+def test_the_top_of_each_unloading_is_elastic(small_run):
+    """The part of a branch that gives c (its first fit.sound_speed_drop_fraction of pressure
+    drop) adds no plastic work worth the name: eq. 5's c is an elastic wave speed."""
+    cfg, _, branches = small_run
+    for branch in branches.unloading:
+        p, plastic = branch.pressure, branch.energies["plastic"]
+        top = p >= p[0] * (1.0 - cfg.fit.sound_speed_drop_fraction)
+        assert top.sum() >= cfg.fit.sound_speed_min_points
+        assert plastic[top][-1] - plastic[0] < 0.01 * plastic[0]
+        assert branch.attrs["unsettled_holds"] == 0
 
 
 @pytest.mark.slow
@@ -184,3 +200,72 @@ def test_unloading_walls_stop_hold_and_reverse():
     none = cfg.replace({"simulation": {"unloading_dwell": 0.0}}).simulation
     _, at_once = sm.unloading_programme(none, box, material, t0, v_load)
     assert at_once == t0
+
+
+# ---- quasi-static unloading against the exact elastic answer --------------------------------
+
+def _squeezed_elastic_cube(tmp_path, cfg):
+    """One elastic quartz cube (no grains, no pores) compressed triaxially by the loading
+    programme to about 1 % volume strain, its state saved as a rho_max checkpoint."""
+    import dataclasses
+
+    from porous_eos.fem.element import box_tet_mesh
+    from porous_eos.fem.material import Material
+    from porous_eos.fem.solver import StopWhen
+
+    material = dataclasses.replace(Material.from_config(cfg.material), yield_stress=1e15)
+    mesh = box_tet_mesh(4, 1e-3, jitter=0.2, seed=2)
+    lo, hi = sm._solid_wall_box(mesh)
+    solver = sm._new_solver(mesh, cfg, material, sm.wall_programme(cfg.simulation, 1e-3), lo,
+                            hi)
+    rho_max = 1.01 * material.density
+    solver.run(StopWhen(density_at_least=rho_max))
+    checkpoint = tmp_path / "rho_max_0.h5"
+    sm._save_state(checkpoint, solver, {"kind": "rho_max", "rho_max": rho_max})
+    return mesh, material, checkpoint, rho_max
+
+
+@pytest.mark.parametrize("method", ["quasi_static", "continuous"])
+def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method):
+    """P = K ln(rho / rho_s) for a solid cube under hydrostatic strain, so the unloading branch
+    must have dP/drho = K / rho and the sound speed sqrt(K / rho_max) (paper eq. 5). The
+    quasi-static branch is equilibrium points, each on the exact curve; the paper's continuous
+    reversal at half the loading speed is a release wave and misses it."""
+    from porous_eos.fit import branch_sound_speed
+
+    cfg = load_config("draft", overrides={"fem": {"mass_scaling": 0.0},
+                                          "simulation": {"unloading_method": method}})
+    mesh, material, checkpoint, rho_max = _squeezed_elastic_cube(tmp_path, cfg)
+    branch = sm._unload(mesh, cfg, material, checkpoint, rho_max, 0.9 * material.density,
+                        *sm._solid_wall_box(mesh))
+    exact = material.bulk_modulus * np.log(branch.density / material.density)
+    c_exact = np.sqrt(material.bulk_modulus / branch.rho_max)
+    c = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
+                           cfg.fit.sound_speed_min_points).c
+    # once the walls leave the cube (rho < rho_s) it is free, at P = 0, not in tension
+    squeezed = exact > 0
+    off_curve = np.max(np.abs(branch.pressure - exact)[squeezed]) / branch.pressure[0]
+    if method == "continuous":
+        assert off_curve > 0.05 or abs(c / c_exact - 1) > 0.05
+        return
+    assert off_curve < 2e-3 and squeezed.sum() >= 6
+    assert c == pytest.approx(c_exact, rel=0.01)
+    assert branch.pressure[-1] <= cfg.simulation.unloading_end_fraction * branch.pressure[0]
+    assert abs(branch.pressure[~squeezed]).max() < 1e-3 * branch.pressure[0]
+    assert branch.attrs["unsettled_holds"] == 0
+    assert branch.energies["plastic"][-1] == 0.0
+    assert branch.energy_balance_error() < 0.01
+
+
+def test_quasi_static_stairs_follow_the_configured_drops(tmp_path):
+    """The first stair assumes the solid's stiffness, later ones the slope just measured: on
+    the elastic cube every stair lowers the pressure by its configured share of P(rho_max)."""
+    cfg = load_config("draft", overrides={"fem": {"mass_scaling": 0.0}, "simulation": {
+        "unloading_stair_drops": [0.1, 0.3]}})
+    mesh, material, checkpoint, rho_max = _squeezed_elastic_cube(tmp_path, cfg)
+    branch = sm._unload(mesh, cfg, material, checkpoint, rho_max, 0.9 * material.density,
+                        *sm._solid_wall_box(mesh))
+    drops = -np.diff(branch.pressure) / branch.pressure[0]
+    assert drops[0] == pytest.approx(0.1, rel=0.05)
+    assert drops[1:-1] == pytest.approx(np.full(len(drops) - 2, 0.3), rel=0.05)
+    assert branch.attrs["stairs"] == len(branch) - 1 == 4

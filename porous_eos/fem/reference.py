@@ -11,6 +11,7 @@ import numpy as np
 
 from . import element as el
 from .material import to_tensor, to_voigt, update_stress
+from .solver import ENERGY_NAMES
 
 
 def element_pass(x, v, tets, vol0, stress6, eps_p, dt_prev, mat, q1, q2, p_nodal=None):
@@ -55,15 +56,24 @@ def nodal_pressure(x, tets, nodal_vol0, K):
     return K * np.log(nodal_vol0 / el.nodal_volumes(x, tets, len(x)))
 
 
-def nodal_update(x, v, mass, forces, dt_prev, dt_next, wall_lo, wall_hi, wall_on):
-    """Reference of walls.nodal_update. Returns new x, v, the six wall forces (N) and the
-    kinetic energy (J) at n+1/2."""
+def nodal_update(x, v, mass, forces, dt_prev, dt_next, wall_lo, wall_hi, wall_on,
+                 damping=0.0):
+    """Reference of walls.nodal_update. Returns new x, v, the six wall forces (N), the
+    kinetic energy (J) at n+1/2 and the work of the local damping (J)."""
     dt_node = 0.5 * (dt_prev + dt_next)
-    v_new = v + dt_node * forces / mass[:, None]
-    x_new = x + dt_next * v_new
     on = np.asarray(wall_on, dtype=float)
-    pen_lo = np.maximum(wall_lo - x_new, 0.0) * on[0::2]
-    pen_hi = np.maximum(x_new - wall_hi, 0.0) * on[1::2]
+
+    def predict(f):
+        v_new = v + dt_node * f / mass[:, None]
+        x_new = x + dt_next * v_new
+        return v_new, x_new, np.maximum(wall_lo - x_new, 0.0) * on[0::2], \
+            np.maximum(x_new - wall_hi, 0.0) * on[1::2]
+
+    v_new, x_new, pen_lo, pen_hi = predict(forces)
+    # damping only where no wall holds the component in the undamped prediction
+    free = (pen_lo == 0.0) & (pen_hi == 0.0)
+    damping_force = np.where(free, -damping * np.abs(forces) * np.sign(v), 0.0)
+    v_new, x_new, pen_lo, pen_hi = predict(forces + damping_force)
     x_new = x_new + pen_lo - pen_hi
     v_new = v_new + (pen_lo - pen_hi) / dt_next
     scale = 1.0 / (dt_next * dt_node)
@@ -71,7 +81,8 @@ def nodal_update(x, v, mass, forces, dt_prev, dt_next, wall_lo, wall_hi, wall_on
     wall_force[0::2] = (mass[:, None] * pen_lo).sum(axis=0) * scale
     wall_force[1::2] = (mass[:, None] * pen_hi).sum(axis=0) * scale
     kinetic = 0.5 * np.sum(mass[:, None] * v_new ** 2)
-    return x_new, v_new, wall_force, kinetic
+    damping_work = np.sum(damping_force * 0.5 * (v + v_new)) * dt_node
+    return x_new, v_new, wall_force, kinetic, damping_work
 
 
 def step(solver, state):
@@ -91,8 +102,9 @@ def step(solver, state):
     s.wall_lo = s.wall_lo + dt_next * u[0::2]
     s.wall_hi = s.wall_hi + dt_next * u[1::2]
     on = np.array(solver.programme.active, dtype=float)
-    x, v, wall_force, kinetic = nodal_update(s.x, s.v, solver.mass, res["forces"], s.dt,
-                                             dt_next, s.wall_lo, s.wall_hi, on)
+    x, v, wall_force, kinetic, damping_work = nodal_update(
+        s.x, s.v, solver.mass, res["forces"], s.dt, dt_next, s.wall_lo, s.wall_hi, on,
+        solver.damping)
     wall_force = wall_force * on
     dt_node = 0.5 * (s.dt + dt_next)
     sign = np.array([1.0, -1.0] * 3)
@@ -102,6 +114,7 @@ def step(solver, state):
     E[2] += res["plastic"]
     E[3] += res["viscous"]
     E[4] += dt_node * np.sum(sign * wall_force * 0.5 * (s.wall_velocity + u))
+    E[ENERGY_NAMES.index("damping")] -= damping_work
     s.x, s.v, s.stress, s.eps_p, s.energy = x, v, np.ascontiguousarray(res["stress"].T), \
         res["eps_p"], E
     s.wall_force, s.wall_velocity = wall_force, u

@@ -14,9 +14,18 @@ One step, from time n to n+1 (central differences, lumped mass, updated Lagrangi
 Energy bookkeeping (J): ``internal`` = stress work (elastic + plastic), ``plastic`` = plastic
 dissipation, ``elastic`` = internal - plastic (recoverable), ``viscous`` = bulk-viscosity work,
 ``wall_work`` = work of the rigid walls (force x wall velocity), ``contact`` = energy taken up by
-the extra force terms (minus their work on the nodes), ``kinetic`` at n+1/2. The balance
-``wall_work + initial_kinetic = kinetic + internal + viscous + contact`` holds to discretisation
-error; its relative residual is ``balance_error`` in every history row.
+the extra force terms (minus their work on the nodes), ``damping`` = energy taken out by the
+local damping, ``kinetic`` at n+1/2. The balance
+``wall_work + initial_kinetic = kinetic + internal + viscous + contact + damping`` holds to
+discretisation error; its relative residual is ``balance_error`` in every history row.
+
+Local damping (``damping``, 0 = none, the default): each node's force component f is reduced by
+``damping * |f|`` against the sign of its velocity (Cundall & Strack 1979, the "local damping" of
+PFC/UDEC; LS-DYNA's dynamic relaxation plays the same role). It removes the ringing of the RVE
+(kinetic energy goes to ``damping``) yet vanishes in static equilibrium whatever the nodes'
+velocity, so a slowly driven run converges to the quasi-static answer; mass-proportional damping
+would instead resist the walls' motion itself. The protocol (simulate.py) switches it on where a
+quasi-static state is wanted.
 
 Extra force terms (how grain-grain contact plugs in)
 ----------------------------------------------------
@@ -51,7 +60,7 @@ from . import walls as wl
 from .material import Material
 
 ENERGY_NAMES = ("kinetic", "internal", "plastic", "viscous", "wall_work", "contact",
-                "initial_kinetic")
+                "initial_kinetic", "damping")
 ELEMENT_TYPES = ("tet4", "tet4_nodal_pressure")
 #: below this many tets the kernels run on one thread by default (fem.threads = 0)
 PARALLEL_MIN_TETS = 20000
@@ -127,6 +136,10 @@ class FemState:
                 kwargs[key] = int(a) if key == "step" else float(a)
             else:
                 kwargs[key] = np.array(a, dtype=np.float64, copy=True)
+        if "energy" in kwargs and len(kwargs["energy"]) < len(ENERGY_NAMES):
+            # a checkpoint written before the later accumulators existed: they start at zero
+            kwargs["energy"] = np.concatenate(
+                [kwargs["energy"], np.zeros(len(ENERGY_NAMES) - len(kwargs["energy"]))])
         return cls(terms=terms, **kwargs)
 
 
@@ -134,7 +147,7 @@ HISTORY_UNITS = {
     "time": "s", "step": "-", "dt": "s", "density": "kg/m^3", "pressure": "Pa",
     "axis_stress": "Pa", "wall_force": "N", "wall_area": "m^2", "box_size": "m",
     "kinetic": "J", "internal": "J", "elastic": "J", "plastic": "J", "viscous": "J",
-    "wall_work": "J", "contact": "J", "balance_error": "-",
+    "wall_work": "J", "contact": "J", "damping": "J", "balance_error": "-",
 }
 
 
@@ -205,11 +218,13 @@ class FemSolver:
     for the RVE). ``chunks`` splits the work into that many per-thread pieces (default
     fem.threads; 0 = numba's thread count on meshes of >= PARALLEL_MIN_TETS tets, else 1).
     ``force_terms``: extra nodal forces (module doc), e.g. grain-grain contact.
+    ``damping``: the local damping coefficient in [0, 1) (module doc); the attribute of the
+    same name may be changed between steps.
     """
 
     def __init__(self, mesh, material, programme: wl.WallProgramme, fem, *,
                  force_terms=(), state: Optional[FemState] = None, chunks: Optional[int] = None,
-                 wall_lo=None, wall_hi=None, initial_velocity=None):
+                 wall_lo=None, wall_hi=None, initial_velocity=None, damping: float = 0.0):
         if fem.element not in ELEMENT_TYPES:
             raise ValueError(f"fem.element {fem.element!r} not in {ELEMENT_TYPES}")
         self.mesh = mesh
@@ -218,6 +233,9 @@ class FemSolver:
         self.programme = programme
         self.fem = fem
         self.force_terms = list(force_terms)
+        if not 0.0 <= damping < 1.0:
+            raise ValueError(f"damping {damping!r} must lie in [0, 1)")
+        self.damping = float(damping)
         self.tets = np.ascontiguousarray(mesh.tets, dtype=np.int64)
         # the kernels read the connectivity as int32 where it fits: half the index traffic of
         # the element pass, the one array it streams besides the element state
@@ -260,7 +278,8 @@ class FemSolver:
                 else np.array(initial_velocity, dtype=np.float64).reshape(x0.shape)
             energy = np.zeros(len(ENERGY_NAMES))
             energy[ENERGY_NAMES.index("initial_kinetic")] = 0.5 * np.sum(self.mass[:, None] * v**2)
-            energy[ENERGY_NAMES.index("kinetic")] = energy[-1]
+            energy[ENERGY_NAMES.index("kinetic")] = \
+                energy[ENERGY_NAMES.index("initial_kinetic")]
             state = FemState(x=x0.copy(), v=v, stress=np.zeros((6, len(self.tets))),
                              eps_p=np.zeros(len(self.tets)), wall_lo=lo.copy(),
                              wall_hi=hi.copy(), wall_velocity=programme.velocity(0.0),
@@ -307,9 +326,9 @@ class FemSolver:
         e = dict(zip(ENERGY_NAMES, self.state.energy.tolist()))
         e["elastic"] = e["internal"] - e["plastic"]
         residual = (e["wall_work"] + e["initial_kinetic"] - e["kinetic"] - e["internal"]
-                    - e["viscous"] - e["contact"])
+                    - e["viscous"] - e["contact"] - e["damping"])
         scale = max(abs(e["wall_work"]), abs(e["internal"]), e["kinetic"], e["initial_kinetic"],
-                    abs(e["contact"]), 1e-300)
+                    abs(e["contact"]), e["damping"], 1e-300)
         e["balance_error"] = abs(residual) / scale
         return e
 
@@ -321,7 +340,7 @@ class FemSolver:
                    box_size=s.wall_hi - s.wall_lo)
         e = self.energies()
         row.update({k: e[k] for k in ("kinetic", "internal", "elastic", "plastic", "viscous",
-                                      "wall_work", "contact", "balance_error")})
+                                      "wall_work", "contact", "damping", "balance_error")})
         self.history.append(row)
 
     # ---- one step ----------------------------------------------------------------------
@@ -362,7 +381,8 @@ class FemSolver:
         s.wall_hi += dt_next * u[1::2]
         wall_on = np.array(self.programme.active, dtype=np.float64)
         wl.nodal_update(s.x, s.v, self.mass, self.force_buf, self.f_extra, use_extra, s.dt,
-                        dt_next, s.wall_lo, s.wall_hi, wall_on, self.node_bounds, self.nodal_out)
+                        dt_next, s.wall_lo, s.wall_hi, wall_on, self.node_bounds, self.nodal_out,
+                        self.damping)
         no = self.nodal_out.sum(axis=0)
         dt_node = 0.5 * (s.dt + dt_next)
         forces = no[:wl.N_WALLS] * wall_on
@@ -375,6 +395,7 @@ class FemSolver:
         E[3] += work[2]
         E[4] += dt_node * float(np.sum(sign * forces * u_mid))
         E[5] -= no[wl.OUT_EXTRA_WORK]
+        E[7] -= no[wl.OUT_DAMPING_WORK]
         if not np.isfinite(E[0]):
             self._fail("a node velocity became NaN or infinite", self._bad_element())
         s.wall_force = forces

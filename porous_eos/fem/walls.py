@@ -25,10 +25,11 @@ from .element import KERNEL_OPTIONS, THREE
 
 N_WALLS = 6
 #: columns of the per-chunk output of :func:`nodal_update`: 6 wall forces, kinetic energy, work
-#: of the extra force terms (contact)
+#: of the extra force terms (contact), work of the local damping (<= 0)
 OUT_KINETIC = N_WALLS
 OUT_EXTRA_WORK = N_WALLS + 1
-N_NODAL_OUT = N_WALLS + 2
+OUT_DAMPING_WORK = N_WALLS + 2
+N_NODAL_OUT = N_WALLS + 3
 
 
 @dataclass(frozen=True)
@@ -100,15 +101,17 @@ def axis_stresses(forces: np.ndarray, lo: np.ndarray, hi: np.ndarray, active) ->
 
 @njit(parallel=True, **KERNEL_OPTIONS)
 def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wall_lo, wall_hi,
-                 wall_on, bounds, out):
+                 wall_on, bounds, out, damping=0.0):
     """Central-difference update of the nodes from time n to n+1, with the wall constraints.
 
     f = sum of the per-chunk element force buffers (zeroed here for the next step) + f_extra
-    (the extra force terms, e.g. contact, when ``use_extra``); v^(n+1/2) = v^(n-1/2) + dt_n f/m
+    (the extra force terms, e.g. contact, when ``use_extra``), less the local damping
+    ``damping`` |f| sign(v^(n-1/2)) on each component that no wall holds (Cundall & Strack
+    1979; 0 = none: the force is exactly f); v^(n+1/2) = v^(n-1/2) + dt_n f/m
     with dt_n = (dt_prev + dt_next)/2; x^(n+1) = x^n + dt_next v^(n+1/2); then each coordinate is
     put back inside [wall_lo, wall_hi] (the wall positions at n+1) where the wall is on.
     ``out[c]``: the chunk's wall forces on the grains (6, N, each >= 0, pushing into the box),
-    kinetic energy at n+1/2 and the work of f_extra over the step.
+    kinetic energy at n+1/2, the work of f_extra and the work of the damping over the step.
     """
     n_chunks = len(bounds) - 1
     n_buf = force_buf.shape[0]
@@ -134,6 +137,7 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
         f_hi2 = 0.0
         kinetic = 0.0
         extra_work = 0.0
+        damping_work = 0.0
         for i in range(np.uintp(bounds[c]), np.uintp(bounds[c + 1])):
             m = mass[i]
             inv_m = 1.0 / m
@@ -155,6 +159,18 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
                 on_hi = on_hi0 if k == 0 else (on_hi1 if k == 1 else on_hi2)
                 pen_lo = max(lo - x_new, 0.0) * on_lo
                 pen_hi = max(x_new - hi, 0.0) * on_hi
+                fd = 0.0
+                if damping > 0.0 and pen_lo == 0.0 and pen_hi == 0.0:
+                    # a free component: opposed by a fraction of its unbalanced force, which
+                    # vanishes in equilibrium whatever the velocity, so a quasi-static state
+                    # is not biased. A component held by a wall moves with the wall and is not
+                    # damped: its force is the wall's reading of the grains' push (damping it
+                    # would add +-damping |f| as the sign of its round-off velocity flips).
+                    fd = -damping * abs(f) * ((v_old > 0.0) - (v_old < 0.0))
+                    v_new = v_old + dt_node * (f + fd) * inv_m
+                    x_new = xf[j] + dt_next * v_new
+                    pen_lo = max(lo - x_new, 0.0) * on_lo
+                    pen_hi = max(x_new - hi, 0.0) * on_hi
                 shift = pen_lo - pen_hi
                 x_new += shift
                 v_new += shift * inv_dt_next
@@ -169,6 +185,7 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
                     f_hi2 += m * pen_hi
                 kinetic += 0.5 * m * v_new * v_new
                 extra_work += fe * 0.5 * (v_old + v_new) * dt_node
+                damping_work += fd * 0.5 * (v_old + v_new) * dt_node
                 xf[j] = x_new
                 vf[j] = v_new
         out[c, 0] = f_lo0 * force_scale
@@ -179,3 +196,4 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
         out[c, 5] = f_hi2 * force_scale
         out[c, OUT_KINETIC] = kinetic
         out[c, OUT_EXTRA_WORK] = extra_work
+        out[c, OUT_DAMPING_WORK] = damping_work

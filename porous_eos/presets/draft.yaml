@@ -1,6 +1,6 @@
 # draft: a first answer in minutes on a laptop. Few grains, a coarse mesh, selective mass
-# scaling (see standard.yaml), 4 unloadings at the loading speed (the paper's family has 8, at
-# half the speed).
+# scaling (see standard.yaml), 3 unloadings (the paper's family has 8) with coarser stairs
+# after the four fine ones that give c.
 packing:
   grains: 20
 mesh:
@@ -8,5 +8,5 @@ mesh:
 fem:
   mass_scaling: 0.5
 simulation:
-  unloadings: 4
-  unloading_rate_factor: 1.0
+  unloadings: 3
+  unloading_stair_drops: [0.05, 0.05, 0.05, 0.05, 0.3]

@@ -1,6 +1,6 @@
 *KEYWORD
 $ porous-eos 0.1.0 lsdyna export: LS-DYNA *EOS_TABULATED_COMPACTION (EOS 8) and *MAT_SOIL_AND_FOAM (MAT 5)
-$ source: standard.h5 (created 2026-12-14T04:01:24+00:00)
+$ source: standard.h5 (created 2026-12-14T06:52:46+00:00)
 $ units kg-mm-ms: mass kg, length mm, time ms; density kg/mm^3, pressure GPa, speed mm/ms
 $ pressure and bulk modulus in GPa, density in kg/mm^3, EV = ln(V/V0) = ln(rho0/rho), rho0 = 1.645672E-06 kg/mm^3
 $
@@ -13,17 +13,17 @@ $#           ev1             ev2             ev3             ev4             ev5
 $#           ev6             ev7             ev8             ev9            ev10
  -4.23789629E-01 -4.52477054E-01 -4.80364408E-01 -5.36173378E-01 -5.71720827E-01
 $#            c1              c2              c3              c4              c5
-  5.99238966E-03  2.72691093E-02  8.21660085E-02  1.48247290E-01  2.27342156E-01
+  5.99238966E-03  2.72691094E-02  8.21660085E-02  1.48247290E-01  2.27342156E-01
 $#            c6              c7              c8              c9             c10
-  3.46102494E-01  5.26343951E-01  8.28296593E-01  1.81160273E+00  3.21111044E+00
+  3.46102494E-01  5.26343951E-01  8.28296589E-01  1.81160273E+00  3.21111043E+00
 $#            t1              t2              t3              t4              t5
   0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00
 $#            t6              t7              t8              t9             t10
   0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00
 $#            k1              k2              k3              k4              k5
-  4.83578807E-02  6.13278627E-02  8.21037574E+00  1.62208222E+01  1.68844314E+01
+  1.98640855E+00  2.35504418E+00  1.03466510E+01  1.48210563E+01  1.81787412E+01
 $#            k6              k7              k8              k9             k10
-  1.74816798E+01  1.94262625E+01  2.22790167E+01  2.90392143E+01  4.14700000E+01
+  2.15619030E+01  2.44462616E+01  2.71611971E+01  3.06728897E+01  4.14700000E+01
 $
 $ Soil and foam (MAT 5) with the same compaction curve. G (Poisson's ratio 0.3 on KUN) and
 $ A0..A2 (cohesionless cone, friction angle 30 deg) are assumptions, not computed:
