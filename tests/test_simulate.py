@@ -269,3 +269,30 @@ def test_quasi_static_stairs_follow_the_configured_drops(tmp_path):
     assert drops[0] == pytest.approx(0.1, rel=0.05)
     assert drops[1:-1] == pytest.approx(np.full(len(drops) - 2, 0.3), rel=0.05)
     assert branch.attrs["stairs"] == len(branch) - 1 == 4
+
+
+def test_a_rho_max_without_a_branch_is_left_out_with_a_warning(tmp_path, monkeypatch):
+    """A ρmax where the RVE at rest carries (almost) nothing gives no branch: one warning line,
+    the other branches are kept and the run goes on."""
+    import dataclasses
+
+    from porous_eos.fem.element import box_tet_mesh
+
+    cfg = load_config("draft", overrides={
+        "fem": {"mass_scaling": 0.0},
+        "material": {"yield_stress": 1e15},
+        "simulation": {"rho_max": [2670.0, 2680.0], "target_density": 2680.0}})
+    mesh = box_tet_mesh(3, 1e-3, jitter=0.2, seed=2)
+    real_unload = sm._unload
+
+    def unload(mesh_, cfg_, material, checkpoint, rho_max, *args):
+        if rho_max == 2670.0:
+            raise sm.NoBranch(f"unloading from ρmax {rho_max:.1f} kg/m^3: settled to 0 Pa")
+        return real_unload(mesh_, cfg_, material, checkpoint, rho_max, *args)
+
+    monkeypatch.setattr(sm, "_unload", unload)
+    said = []
+    branches = sm.run_protocol(dataclasses.replace(mesh), cfg, tmp_path, log=said.append)
+    assert [round(b.attrs["checkpoint_rho_max"]) for b in branches.unloading] == [2680]
+    warnings = [line for line in said if line.startswith("warning:")]
+    assert len(warnings) == 1 and "2670.0" in warnings[0] and "left out" in warnings[0]
