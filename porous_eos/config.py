@@ -214,6 +214,10 @@ class SimulationConfig:
     unloading_max_stairs: int = spec(
         "quasi_static: at most this many stairs per branch (the fitter continues a branch "
         "that ends under load)", min=2, max=1000)
+    unloading_workers: int = spec(
+        "unloading runs at once, in processes of one thread each (densest first); 0 = one "
+        "per CPU (at most one per branch); 1 = one after the other in this process, the "
+        "kernels' threads sharing the cores", min=0, max=1024)
     unloading_rate_factor: float = spec(
         "continuous: unloading strain rate over the loading one (slower unloading = less "
         "inertia in c)", "-",

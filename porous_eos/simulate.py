@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -153,7 +154,8 @@ def run_key(mesh, cfg) -> str:
         h.update(np.ascontiguousarray(a).tobytes())
     physics = {k: cfg.to_dict()[k] for k in ("material", "fem", "contact", "simulation")}
     physics["simulation"] = {k: v for k, v in physics["simulation"].items()
-                             if k not in ("checkpoint_seconds", "snapshots")}
+                             if k not in ("checkpoint_seconds", "snapshots",
+                                          "unloading_workers")}
     h.update(json.dumps(physics, sort_keys=True).encode())
     return h.hexdigest()[:20]
 
@@ -340,27 +342,66 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
         mass_scaling=cfg.fem.mass_scaling, added_mass_fraction=solver.added_mass_fraction))
 
     # ---- unloadings -----------------------------------------------------------------------
+    # independent runs from their checkpoints: each writes its branch file, one after the
+    # other (the kernels' threads share the cores) or in simulation.unloading_workers processes
+    # of one thread each; the branches are the same either way (parallel = serial,
+    # tests/test_fem). Measured on the draft (3 branches, 2 cores): 2 workers 218 s against
+    # 125 s serial, as the densest branch then runs alone on one thread: workers pay where
+    # branches outnumber the cores several times.
+    todo = [(k, rho_max) for k, rho_max in enumerate(peaks)
+            if not (resume and work.file(f"unloading_{k}.h5").exists())]
+    jobs = [(mesh, cfg, work.file(_peak_name(peaks, rho_max)), rho_max, initial_density,
+             work.file(f"unloading_{k}.h5")) for k, rho_max in todo]
+    workers = min(sim.unloading_workers or (os.cpu_count() or 1), len(jobs))
+    left_out = {}
+
+    def report(k, rho_max, outcome):
+        if isinstance(outcome, str):
+            left_out[k] = outcome
+            log(f"warning: {outcome}; ρmax {rho_max:.1f} kg/m^3 is left out")
+        else:
+            log(f"unloading {k + 1}/{len(peaks)} from ρmax {rho_max:.1f} kg/m^3: "
+                f"{outcome[0]} rows, P {outcome[1] / 1e6:.2f} -> {outcome[2] / 1e6:.2f} MPa")
+
+    if workers > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        one_thread = cfg.replace({"fem": {"threads": 1}})
+        jobs = [(m, one_thread, *rest) for m, _, *rest in jobs]
+        # spawn, not fork: the loading run has started numba's thread pool in this process
+        # the densest branches cost most (smaller steps, more contact): they go first
+        order = sorted(range(len(jobs)), key=lambda i: -todo[i][1])
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+            futures = {ex.submit(_unload_to_file, jobs[i]): todo[i] for i in order}
+            for future in as_completed(futures):
+                report(*futures[future], future.result())
+    else:
+        for job, (k, rho_max) in zip(jobs, todo):
+            report(k, rho_max, _unload_to_file(job))
     unloading = []
-    for k, rho_max in enumerate(peaks):
+    for k in range(len(peaks)):
         done = work.file(f"unloading_{k}.h5")
-        if resume and done.exists():
+        if k not in left_out and done.exists():
             with h5py.File(done, "r") as f:
                 unloading.append(History.read_group(f["unloading"], str(done)))
-            continue
-        try:
-            branch = _unload(mesh, cfg, material, work.file(_peak_name(peaks, rho_max)),
-                             rho_max, initial_density, lo, hi)
-        except NoBranch as exc:
-            log(f"warning: {exc}; ρmax {rho_max:.1f} kg/m^3 is left out")
-            continue
-        with atomic_h5(done) as f:
-            branch.write_group(f.create_group("unloading"))
-        unloading.append(branch)
-        log(f"unloading {k + 1}/{len(peaks)} from ρmax {rho_max:.1f} kg/m^3: "
-            f"{len(branch)} rows, P {branch.pressure[0] / 1e6:.2f} -> "
-            f"{branch.pressure[-1] / 1e6:.2f} MPa")
     return Branches(loading=loading, unloading=unloading, solid_density=material.density,
                     bulk_modulus=material.bulk_modulus)
+
+
+def _unload_to_file(job):
+    """One unloading run (a process-pool task): the branch goes to its file; returns (rows,
+    first and last pressure), or the reason there is no branch."""
+    mesh, cfg, checkpoint, rho_max, initial_density, done = job
+    material = Material.from_config(cfg.material)
+    lo, hi = _solid_wall_box(mesh)
+    try:
+        branch = _unload(mesh, cfg, material, checkpoint, rho_max, initial_density, lo, hi)
+    except NoBranch as exc:
+        return str(exc)
+    with atomic_h5(done) as f:
+        branch.write_group(f.create_group("unloading"))
+    return len(branch), float(branch.pressure[0]), float(branch.pressure[-1])
 
 
 def _peak_name(peaks, rho_max) -> str:

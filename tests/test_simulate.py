@@ -281,7 +281,9 @@ def test_a_rho_max_without_a_branch_is_left_out_with_a_warning(tmp_path, monkeyp
     cfg = load_config("draft", overrides={
         "fem": {"mass_scaling": 0.0},
         "material": {"yield_stress": 1e15},
-        "simulation": {"rho_max": [2670.0, 2680.0], "target_density": 2680.0}})
+        # in this process: a pool's workers would not see the monkeypatched _unload
+        "simulation": {"rho_max": [2670.0, 2680.0], "target_density": 2680.0,
+                       "unloading_workers": 1}})
     mesh = box_tet_mesh(3, 1e-3, jitter=0.2, seed=2)
     real_unload = sm._unload
 
@@ -296,3 +298,22 @@ def test_a_rho_max_without_a_branch_is_left_out_with_a_warning(tmp_path, monkeyp
     assert [round(b.attrs["checkpoint_rho_max"]) for b in branches.unloading] == [2680]
     warnings = [line for line in said if line.startswith("warning:")]
     assert len(warnings) == 1 and "2670.0" in warnings[0] and "left out" in warnings[0]
+
+
+def test_unloadings_in_worker_processes_equal_the_serial_ones(tmp_path):
+    """simulation.unloading_workers runs the branches in one-thread processes; the branches
+    are bit for bit those of the serial run."""
+    from porous_eos.fem.element import box_tet_mesh
+
+    mesh = box_tet_mesh(3, 1e-3, jitter=0.2, seed=2)
+    runs = {}
+    for workers in (1, 2):
+        cfg = load_config("draft", overrides={
+            "fem": {"mass_scaling": 0.0}, "material": {"yield_stress": 1e15},
+            "simulation": {"rho_max": [2670.0, 2680.0], "target_density": 2680.0,
+                           "unloading_workers": workers}})
+        runs[workers] = sm.run_protocol(mesh, cfg, tmp_path / str(workers), log=lambda *_: None)
+    assert len(runs[1].unloading) == len(runs[2].unloading) == 2
+    for a, b in zip(runs[1].unloading, runs[2].unloading):
+        np.testing.assert_array_equal(a.pressure, b.pressure)
+        np.testing.assert_array_equal(a.density, b.density)

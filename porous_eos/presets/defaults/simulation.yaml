@@ -18,6 +18,8 @@ simulation:
   unloading_hold_crossings: 40.0     # ... at most this many wave crossings L / c_L
   unloading_stair_crossings: 1.0     # a stair's wall pulse lasts one crossing
   unloading_max_stairs: 40
+  unloading_workers: 1               # branches one after the other; N: N one-thread processes
+                                     #   (draft, 3 branches, 2 cores: 2 workers 218 s, 1: 125 s)
   unloading_rate_factor: 0.5 # continuous method: unload at half the loading rate
   unloading_end_pressure: 0.0
   unloading_dwell: 0.0           # continuous method: wave crossings the walls hold at rho_max
