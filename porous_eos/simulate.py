@@ -48,7 +48,7 @@ from .fem import element as fem_element
 from .fem.material import Material, von_mises
 from .fem.solver import FemSolver, FemState, History as FemHistory, StopWhen
 from .fem.walls import WallProgramme
-from .io import atomic_h5, atomic_path, write_dataset
+from .io import atomic_h5, atomic_path
 
 #: steps between the loading run's checks of the wall clock (a multiple of fem.output_steps
 #: keeps the recorded rows independent of where checkpoints happened)
@@ -107,7 +107,7 @@ def unloading_programme(sim, box_length: float, material, start_time: float,
         return wall_programme(sim, box_length, sim.unloading_rate_factor, start_time=start_time,
                               direction=-1.0, start_velocity=start_velocity), start_time
     out = wall_programme(sim, box_length, sim.unloading_rate_factor, direction=-1.0)
-    crossing = box_length / np.sqrt(material.constrained_modulus / material.density)
+    crossing = _crossing_time(box_length, material)
     # no ramp configured: a change of velocity within a millionth of a crossing
     ramp = max(sim.ramp_strain / (sim.strain_rate * sim.unloading_rate_factor), 1e-6 * crossing)
     stop = start_time + ramp
@@ -350,14 +350,15 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     # branches outnumber the cores several times.
     todo = [(k, rho_max) for k, rho_max in enumerate(peaks)
             if not (resume and work.file(f"unloading_{k}.h5").exists())]
-    jobs = [(mesh, cfg, work.file(_peak_name(peaks, rho_max)), rho_max, initial_density,
+    workers = min(sim.unloading_workers or (os.cpu_count() or 1), len(todo))
+    job_cfg = cfg.replace({"fem": {"threads": 1}}) if workers > 1 else cfg
+    jobs = [(mesh, job_cfg, work.file(_peak_name(peaks, rho_max)), rho_max, initial_density,
              work.file(f"unloading_{k}.h5")) for k, rho_max in todo]
-    workers = min(sim.unloading_workers or (os.cpu_count() or 1), len(jobs))
-    left_out = {}
+    left_out = set()
 
     def report(k, rho_max, outcome):
         if isinstance(outcome, str):
-            left_out[k] = outcome
+            left_out.add(k)
             log(f"warning: {outcome}; ρmax {rho_max:.1f} kg/m^3 is left out")
         else:
             log(f"unloading {k + 1}/{len(peaks)} from ρmax {rho_max:.1f} kg/m^3: "
@@ -367,8 +368,6 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        one_thread = cfg.replace({"fem": {"threads": 1}})
-        jobs = [(m, one_thread, *rest) for m, _, *rest in jobs]
         # spawn, not fork: the loading run has started numba's thread pool in this process
         # the densest branches cost most (smaller steps, more contact): they go first
         order = sorted(range(len(jobs)), key=lambda i: -todo[i][1])
@@ -478,6 +477,19 @@ class NoBranch(SimulationError):
     """An unloading with nothing to unload: at rest the RVE carries no pressure at that ρmax."""
 
 
+def _settled_end_pressure(p_top, p_loading, sim, rho_max, how: str) -> float:
+    """The end pressure of a branch from the settled ``p_top`` (Pa); :class:`NoBranch` when
+    the RVE at rest keeps too little of the loading pressure ``p_loading`` to unload."""
+    if not p_top > max(sim.unloading_end_pressure,
+                       sim.unloading_min_settled_fraction * p_loading):
+        raise NoBranch(f"unloading from ρmax {rho_max:.1f} kg/m^3: the RVE {how} to "
+                       f"{p_top:.3g} Pa (from {p_loading:.3g} Pa while loading, "
+                       "simulation.unloading_min_settled_fraction "
+                       f"{sim.unloading_min_settled_fraction:g}): the loading pressure there "
+                       "was the grains' dynamics")
+    return _unloadable(p_top, sim, rho_max)
+
+
 def _crossing_time(box_length: float, material) -> float:
     """One crossing of the box by the solid's elastic wave, L / c_L (s): the time unit of the
     holds (the granular wave is slower, so a hold spans fewer of its crossings)."""
@@ -520,7 +532,7 @@ def _unload_quasi_static(mesh, cfg, material, checkpoint: Path, rho_max, initial
     the settled pressure), each density step chosen from the slope the last stair measured;
     the branch is the settled state after the stop and after every stair."""
     sim = cfg.simulation
-    state, history, _ = _load_state(checkpoint)
+    state, _, _ = _load_state(checkpoint)
     crossing = _crossing_time(mesh.box_length, material)
     # the walls decelerate linearly (within a millionth of a crossing at 0)
     ramp = max(sim.unloading_stop_crossings, 1e-6) * crossing
@@ -538,14 +550,7 @@ def _unload_quasi_static(mesh, cfg, material, checkpoint: Path, rho_max, initial
     unsettled, holds = int(not settled), [held]
     picks = [len(solver.history) - 1]
     p_top = solver.pressure()
-    if not p_top > max(sim.unloading_end_pressure,
-                       sim.unloading_min_settled_fraction * p_loading):
-        raise NoBranch(f"unloading from ρmax {rho_max:.1f} kg/m^3: the RVE settled at rest to "
-                       f"{p_top:.3g} Pa (from {p_loading:.3g} Pa while loading, "
-                       "simulation.unloading_min_settled_fraction "
-                       f"{sim.unloading_min_settled_fraction:g}): the loading pressure there "
-                       "was the grains' dynamics")
-    end_pressure = _unloadable(p_top, sim, rho_max)
+    end_pressure = _settled_end_pressure(p_top, p_loading, sim, rho_max, "settled at rest")
 
     # The first density step assumes the solid's stiffness, K / rho_s (the stiffest a branch
     # can be: the first stair then undershoots its drop, and a short first stair is what the
@@ -578,12 +583,8 @@ def _unload_quasi_static(mesh, cfg, material, checkpoint: Path, rho_max, initial
             # the state they slipped into, which is the one a reload would find.
             collapses += 1
             picks, p_top = [len(solver.history) - 1], solver.pressure()
-            if not p_top > max(sim.unloading_end_pressure,
-                               sim.unloading_min_settled_fraction * p_loading):
-                raise NoBranch(f"unloading from ρmax {rho_max:.1f} kg/m^3: the grains slipped "
-                               f"to {p_top:.3g} Pa at the first stair (from {p_loading:.3g} Pa "
-                               "while loading); nothing to unload")
-            end_pressure = _unloadable(p_top, sim, rho_max)
+            end_pressure = _settled_end_pressure(p_top, p_loading, sim, rho_max,
+                                                 "slipped at the first stair")
             slope, step = solid_slope, None
             continue
         k += 1
