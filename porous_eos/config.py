@@ -233,6 +233,13 @@ class SimulationConfig:
         "local damping coefficient of the loading run (fem/solver.py: each node's force "
         "reduced by this times its magnitude against the velocity; removes the ringing, "
         "vanishes in equilibrium); 0 = undamped, the paper's set-up", "-", min=0.0, max=0.95)
+    unloading_mass_scaling: float = spec(
+        "quasi-static unloading: selective mass scaling redone on the RVE as it is at rho_max "
+        "(tets whose step fell below this fraction of the median tet's get the density that "
+        "lifts them to it, never beyond the loading's first step): the branch's states are "
+        "equilibria, which the mass does not change, and near full closure a few squashed "
+        "tets set a step 3x below the rest's; 0 = the loading's masses", "-", min=0.0,
+        max=1.0)
     unloading_damping: float = spec(
         "local damping coefficient of the unloading runs (hold and unloading): the unloading "
         "sound speed is the slope of a quasi-static branch, which the undamped RVE, ringing "

@@ -124,20 +124,25 @@ def _solid_wall_box(mesh) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _new_solver(mesh, cfg, material: Material, programme: WallProgramme, lo, hi,
-                state: FemState | None = None, damping: float = 0.0) -> FemSolver:
+                state: FemState | None = None, damping: float = 0.0,
+                density_scale: np.ndarray | None = None) -> FemSolver:
     """A solver with the grain-grain contact term, its penalty stiffness capped against the
-    solid's stable step (contact.py: the cap keeps fem.time_step_safety valid)."""
+    solid's stable step (contact.py: the cap keeps fem.time_step_safety valid).
+    ``density_scale``: the tets' mass factors of a resumed unloading that had rescaled them
+    (_rescale_mass); the contact keeps the loading's springs whatever they are."""
     from .fem.contact import GrainContact
 
     solver = FemSolver(mesh, material, programme, cfg.fem, wall_lo=lo, wall_hi=hi, state=state,
-                       damping=damping)
-    # the springs see the masses of the dynamics, mass scaling included
-    contact = GrainContact.from_mesh(mesh, solver.mass, material.bulk_modulus, cfg.contact)
-    # sized on the undeformed mesh (as FemSolver.solid_time_step at t = 0), so a resumed run
-    # and the unloading runs get the same springs as the loading run
+                       damping=damping, density_scale=density_scale)
+    # the springs see the masses of the loading's dynamics, its mass scaling included, and
+    # are sized on the undeformed mesh (as FemSolver.solid_time_step at t = 0), so a resumed
+    # run and the unloading runs get the same springs as the loading run
+    loading_scale = fem_element.mass_scale_factors(mesh.nodes, solver.tets, cfg.fem.mass_scaling)
+    loading_mass = material.density * fem_element.nodal_volumes(
+        mesh.nodes, solver.tets, len(mesh.nodes), loading_scale)
+    contact = GrainContact.from_mesh(mesh, loading_mass, material.bulk_modulus, cfg.contact)
     wave_speed = np.sqrt(material.constrained_modulus / material.density)
-    length = fem_element.characteristic_length(mesh.nodes, solver.tets) * \
-        np.sqrt(solver.density_scale)
+    length = fem_element.characteristic_length(mesh.nodes, solver.tets) * np.sqrt(loading_scale)
     contact.set_solid_time_step(float(np.min(length)) / wave_speed)
     solver.add_force_term(contact)
     return solver
@@ -180,14 +185,15 @@ class WorkFolder:
         return self.path / name
 
 
-def _save_state(path: Path, solver: FemSolver, extra: dict) -> None:
+def _save_state(path: Path, solver: FemSolver, extra: dict, history: bool = True) -> None:
     with atomic_h5(path) as f:
         g = f.create_group("state")
         for name, a in solver.checkpoint().items():
             g.create_dataset(name, data=a)
         h = f.create_group("history")
-        for name, a in solver.history.arrays().items():
+        for name, a in (solver.history.arrays().items() if history else ()):
             h.create_dataset(name, data=a)
+        f.create_dataset("density_scale", data=solver.density_scale)
         for key, value in extra.items():
             f.attrs[key] = value
 
@@ -199,6 +205,8 @@ def _load_state(path: Path):
                               if isinstance(d, h5py.Dataset) else None)
         rows = {n: list(d[()]) for n, d in f["history"].items()}
         extra = dict(f.attrs)
+        if "density_scale" in f:
+            extra["density_scale"] = f["density_scale"][()]
     # a checkpoint from before local damping existed: none was done
     if rows and "damping" not in rows:
         rows["damping"] = [0.0] * len(rows["time"])
@@ -350,6 +358,10 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     # branches outnumber the cores several times.
     todo = [(k, rho_max) for k, rho_max in enumerate(peaks)
             if not (resume and work.file(f"unloading_{k}.h5").exists())]
+    for k, rho_max in enumerate(peaks):
+        done = work.file(f"unloading_{k}.h5")
+        if (k, rho_max) not in todo and _no_branch_reason(done):
+            log(f"warning: {_no_branch_reason(done)}; ρmax {rho_max:.1f} kg/m^3 is left out")
     workers = min(sim.unloading_workers or (os.cpu_count() or 1), len(todo))
     job_cfg = cfg.replace({"fem": {"threads": 1}}) if workers > 1 else cfg
     jobs = [(mesh, job_cfg, work.file(_peak_name(peaks, rho_max)), rho_max, initial_density,
@@ -381,25 +393,38 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     unloading = []
     for k in range(len(peaks)):
         done = work.file(f"unloading_{k}.h5")
-        if k not in left_out and done.exists():
+        if k not in left_out and done.exists() and not _no_branch_reason(done):
             with h5py.File(done, "r") as f:
                 unloading.append(History.read_group(f["unloading"], str(done)))
     return Branches(loading=loading, unloading=unloading, solid_density=material.density,
                     bulk_modulus=material.bulk_modulus)
 
 
+def _no_branch_reason(done: Path) -> str:
+    """Why a finished unloading file holds no branch ('' when it holds one)."""
+    with h5py.File(done, "r") as f:
+        return str(f.attrs.get("no_branch", ""))
+
+
 def _unload_to_file(job):
-    """One unloading run (a process-pool task): the branch goes to its file; returns (rows,
-    first and last pressure), or the reason there is no branch."""
+    """One unloading run (a process-pool task): the branch goes to its file, checkpointed
+    between stairs in <file>_partial.h5; returns (rows, first and last pressure), or the reason
+    there is no branch (kept in the file too, so that a resumed run does not redo it)."""
     mesh, cfg, checkpoint, rho_max, initial_density, done = job
     material = Material.from_config(cfg.material)
     lo, hi = _solid_wall_box(mesh)
+    partial = done.with_name(done.stem + "_partial.h5")
     try:
-        branch = _unload(mesh, cfg, material, checkpoint, rho_max, initial_density, lo, hi)
+        branch = _unload(mesh, cfg, material, checkpoint, rho_max, initial_density, lo, hi,
+                         partial)
     except NoBranch as exc:
+        with atomic_h5(done) as f:
+            f.attrs["no_branch"] = str(exc)
+        partial.unlink(missing_ok=True)
         return str(exc)
     with atomic_h5(done) as f:
         branch.write_group(f.create_group("unloading"))
+    partial.unlink(missing_ok=True)
     return len(branch), float(branch.pressure[0]), float(branch.pressure[-1])
 
 
@@ -407,13 +432,15 @@ def _peak_name(peaks, rho_max) -> str:
     return f"rho_max_{peaks.index(rho_max)}.h5"
 
 
-def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo, hi) -> History:
-    """One unloading branch from the state at ``rho_max``, by ``simulation.unloading_method``."""
+def _unload(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo, hi,
+            partial: Path | None = None) -> History:
+    """One unloading branch from the state at ``rho_max``, by ``simulation.unloading_method``
+    (``partial``: the quasi-static branch's checkpoint between stairs)."""
     if cfg.simulation.unloading_method == "continuous":
         return _unload_continuous(mesh, cfg, material, checkpoint, rho_max, initial_density,
                                   lo, hi)
     return _unload_quasi_static(mesh, cfg, material, checkpoint, rho_max, initial_density,
-                                lo, hi)
+                                lo, hi, partial)
 
 
 def _unloadable(p0, sim, rho_max) -> float:
@@ -490,6 +517,26 @@ def _settled_end_pressure(p_top, p_loading, sim, rho_max, how: str) -> float:
     return _unloadable(p_top, sim, rho_max)
 
 
+def _rescale_mass(solver: FemSolver, fem, fraction: float) -> None:
+    """Selective mass scaling on the RVE as it is now (simulation.unloading_mass_scaling). The
+    contact keeps the springs it was built with (the loading's masses and dt_solid); no tet is
+    lifted beyond the step they were sized for (see also _bound_time_step)."""
+    wave_speed = np.sqrt(solver.material.constrained_modulus / solver.material.density)
+    longest = _contact(solver).dt_solid * wave_speed
+    solver.rescale_mass(fem_element.mass_scale_factors_deformed(
+        solver.state.x, solver.tets, solver.vol0, solver.density_scale, fraction, longest))
+
+
+def _contact(solver: FemSolver):
+    return next(t for t in solver.force_terms if t.name == "contact")
+
+
+def _bound_time_step(solver: FemSolver, fem) -> None:
+    """With rescaled masses the step stays within fem.time_step_safety x the dt_solid the
+    contact's springs were sized for; the loading run is left as it always was."""
+    solver.max_time_step = fem.time_step_safety * _contact(solver).dt_solid
+
+
 def _crossing_time(box_length: float, material) -> float:
     """One crossing of the box by the solid's elastic wave, L / c_L (s): the time unit of the
     holds (the granular wave is slower, so a hold spans fewer of its crossings)."""
@@ -526,81 +573,123 @@ def _stair_programme(sim, start_time: float, duration: float, box_size, density:
                                    start_time + duration]), np.vstack([rest, v, rest]))
 
 
+def _last_row(solver: FemSolver) -> dict:
+    """The solver's latest history row as plain floats and lists (JSON round-trips them)."""
+    return {name: np.asarray(values[-1]).tolist()
+            for name, values in solver.history.arrays().items()}
+
+
 def _unload_quasi_static(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,
-                         hi) -> History:
+                         hi, partial: Path | None = None) -> History:
     """Stop at ``rho_max``, settle, then stairs of pressure drops ``unloading_stair_drops`` (of
     the settled pressure), each density step chosen from the slope the last stair measured;
-    the branch is the settled state after the stop and after every stair."""
-    sim = cfg.simulation
-    state, _, _ = _load_state(checkpoint)
-    crossing = _crossing_time(mesh.box_length, material)
-    # the walls decelerate linearly (within a millionth of a crossing at 0)
-    ramp = max(sim.unloading_stop_crossings, 1e-6) * crossing
-    stop = WallProgramme(np.array([state.time, state.time + ramp]),
-                         np.vstack([state.wall_velocity, np.zeros(6)]))
-    solver = _new_solver(mesh, cfg, material, stop, lo, hi, state,
-                         damping=sim.unloading_damping)
-    p_loading = solver.pressure()
-    _unloadable(p_loading, sim, rho_max)
-    solver.run(StopWhen(end_time=float(stop.times[-1])))
-    drops = sim.unloading_stair_drops
-    # settled: the pressure moves by less than a small part of the next stair's drop
-    tolerance = sim.unloading_hold_tolerance * drops[0] * max(p_loading, 1.0)
-    settled, held = _hold(solver, crossing, tolerance, sim.unloading_hold_crossings)
-    unsettled, holds = int(not settled), [held]
-    picks = [len(solver.history) - 1]
-    p_top = solver.pressure()
-    end_pressure = _settled_end_pressure(p_top, p_loading, sim, rho_max, "settled at rest")
+    the branch is the settled state after the stop and after every stair.
 
-    # The first density step assumes the solid's stiffness, K / rho_s (the stiffest a branch
-    # can be: the first stair then undershoots its drop, and a short first stair is what the
-    # tangent at rho_max needs); later ones the slope the last stair measured, within a factor
-    # 3 of the step before.
+    ``partial``: a file where the branch is checkpointed between stairs (every
+    ``simulation.checkpoint_seconds``) and resumed from when it exists; the resumed branch is
+    the uninterrupted one (tests/test_simulate.py)."""
+    sim = cfg.simulation
+    crossing = _crossing_time(mesh.box_length, material)
+    drops = sim.unloading_stair_drops
     solid_slope = material.bulk_modulus / material.density
-    slope, step, top_slope, collapses, k = solid_slope, None, None, 0, 0
-    for _ in range(sim.unloading_max_stairs):
-        rho, p = solver.density(), solver.pressure()
-        # near the end the drop asked for is what is left above the end pressure
-        target = min(drops[min(k, len(drops) - 1)] * p_top, p - 0.5 * end_pressure)
-        new_step = target / slope
-        step = new_step if step is None else float(np.clip(new_step, step / 3.0, 3.0 * step))
-        new_density = max(rho - step, initial_density)
-        start = solver.state.time
-        solver.programme = _stair_programme(sim, start, sim.unloading_stair_crossings * crossing,
-                                            solver.state.wall_hi - solver.state.wall_lo, rho,
-                                            new_density)
-        solver.run(StopWhen(end_time=start + sim.unloading_stair_crossings * crossing))
-        settled, held = _hold(solver, crossing, sim.unloading_hold_tolerance * target,
-                              sim.unloading_hold_crossings)
-        unsettled += int(not settled)
-        holds.append(held)
-        picks.append(len(solver.history) - 1)
-        measured = (p - solver.pressure()) / max(rho - solver.density(), 1e-300)
-        if k == 0 and p - solver.pressure() > 2.0 * target and collapses < 3:
-            # The first stair assumed the solid's stiffness, so an elastic response cannot
-            # overshoot its drop: the grains rearranged (near jamming a frictionless packing is
-            # marginally stable and a small release lets it slip). The branch starts again from
-            # the state they slipped into, which is the one a reload would find.
-            collapses += 1
-            picks, p_top = [len(solver.history) - 1], solver.pressure()
-            end_pressure = _settled_end_pressure(p_top, p_loading, sim, rho_max,
-                                                 "slipped at the first stair")
-            slope, step = solid_slope, None
-            continue
-        k += 1
-        # a stair that did not lower the pressure (contacts opening, rattlers): take longer ones
-        slope = measured if measured > 0 else slope / 3.0
-        top_slope = top_slope or slope
-        if solver.pressure() <= end_pressure or solver.density() <= initial_density * (1 + 1e-9):
-            break
-        # the foot: the grains have come apart but for a small residual pressure of flattened
-        # contacts, which falls ever more slowly; the fitter continues the branch to zero
-        if solver.pressure() < 0.1 * p_top and slope < 0.05 * top_slope:
-            break
-    rows = {name: values[picks] for name, values in solver.history.arrays().items()}
+    if partial is not None and partial.exists():
+        state, _, extra = _load_state(partial)
+        at_rest = WallProgramme(np.array([state.time, state.time + 1.0]), np.zeros((2, 6)))
+        solver = _new_solver(mesh, cfg, material, at_rest, lo, hi, state,
+                             damping=sim.unloading_damping,
+                             density_scale=extra.get("density_scale"))
+        loop = json.loads(extra["stairs"])
+        if sim.unloading_mass_scaling > 0.0:
+            _bound_time_step(solver, cfg.fem)
+    else:
+        state, _, _ = _load_state(checkpoint)
+        # the walls decelerate linearly (within a millionth of a crossing at 0)
+        ramp = max(sim.unloading_stop_crossings, 1e-6) * crossing
+        stop = WallProgramme(np.array([state.time, state.time + ramp]),
+                             np.vstack([state.wall_velocity, np.zeros(6)]))
+        solver = _new_solver(mesh, cfg, material, stop, lo, hi, state,
+                             damping=sim.unloading_damping)
+        if sim.unloading_mass_scaling > 0.0:
+            _rescale_mass(solver, cfg.fem, sim.unloading_mass_scaling)
+            _bound_time_step(solver, cfg.fem)
+        p_loading = solver.pressure()
+        _unloadable(p_loading, sim, rho_max)
+        solver.run(StopWhen(end_time=float(stop.times[-1])))
+        # settled: the pressure moves by less than a small part of the next stair's drop
+        tolerance = sim.unloading_hold_tolerance * drops[0] * max(p_loading, 1.0)
+        settled, held = _hold(solver, crossing, tolerance, sim.unloading_hold_crossings)
+        p_top = solver.pressure()
+        # The first density step assumes the solid's stiffness, K / rho_s (the stiffest a
+        # branch can be: the first stair then undershoots its drop, and a short first stair is
+        # what the tangent at rho_max needs); later ones the slope the last stair measured,
+        # within a factor 3 of the step before.
+        loop = dict(p_loading=p_loading, p_top=p_top, rows=[_last_row(solver)],
+                    end_pressure=_settled_end_pressure(p_top, p_loading, sim, rho_max,
+                                                       "settled at rest"),
+                    unsettled=int(not settled), holds=[held], slope=solid_slope, step=None,
+                    top_slope=None, collapses=0, k=0, tries=0, done=False)
+    last_save = _clock()
+    while not loop["done"] and loop["tries"] < sim.unloading_max_stairs:
+        loop["tries"] += 1
+        loop["done"] = _stair(solver, loop, sim, crossing, drops, solid_slope, rho_max,
+                              initial_density)
+        if partial is not None and _clock() - last_save > sim.checkpoint_seconds:
+            _save_state(partial, solver, {"kind": "unloading", "stairs": json.dumps(loop)},
+                        history=False)
+            last_save = _clock()
+    rows = {name: np.array([row[name] for row in loop["rows"]]) for name in loop["rows"][0]}
     return to_branch_history(rows, rho_max=float(rows["density"][0]), attrs=dict(
         kind="unloading", method="quasi_static", steps=int(solver.state.step),
-        checkpoint_rho_max=rho_max, loading_pressure=p_loading,
-        settled_pressure=p_top, unsettled_holds=unsettled, stairs=len(picks) - 1,
-        collapses=collapses,
-        hold_crossings=[float(h) for h in holds]))
+        checkpoint_rho_max=rho_max, loading_pressure=loop["p_loading"],
+        settled_pressure=loop["p_top"], unsettled_holds=loop["unsettled"],
+        stairs=len(loop["rows"]) - 1, collapses=loop["collapses"],
+        added_mass_fraction=solver.added_mass_fraction,
+        hold_crossings=[float(h) for h in loop["holds"]]))
+
+
+def _stair(solver: FemSolver, loop: dict, sim, crossing, drops, solid_slope, rho_max,
+           initial_density) -> bool:
+    """One stair of the quasi-static unloading and its hold; updates ``loop`` (the branch's
+    state, plain numbers, so that it can be checkpointed); True when the branch has ended."""
+    rho, p = solver.density(), solver.pressure()
+    # near the end the drop asked for is what is left above the end pressure
+    target = min(drops[min(loop["k"], len(drops) - 1)] * loop["p_top"],
+                 p - 0.5 * loop["end_pressure"])
+    new_step = target / loop["slope"]
+    step = loop["step"]
+    step = new_step if step is None else float(np.clip(new_step, step / 3.0, 3.0 * step))
+    loop["step"] = step
+    new_density = max(rho - step, initial_density)
+    start = solver.state.time
+    solver.programme = _stair_programme(sim, start, sim.unloading_stair_crossings * crossing,
+                                        solver.state.wall_hi - solver.state.wall_lo, rho,
+                                        new_density)
+    solver.run(StopWhen(end_time=start + sim.unloading_stair_crossings * crossing))
+    settled, held = _hold(solver, crossing, sim.unloading_hold_tolerance * target,
+                          sim.unloading_hold_crossings)
+    loop["unsettled"] += int(not settled)
+    loop["holds"].append(held)
+    loop["rows"].append(_last_row(solver))
+    measured = (p - solver.pressure()) / max(rho - solver.density(), 1e-300)
+    if loop["k"] == 0 and p - solver.pressure() > 2.0 * target and loop["collapses"] < 3:
+        # The first stair assumed the solid's stiffness, so an elastic response cannot
+        # overshoot its drop: the grains rearranged (near jamming a frictionless packing is
+        # marginally stable and a small release lets it slip). The branch starts again from
+        # the state they slipped into, which is the one a reload would find.
+        loop["collapses"] += 1
+        loop["rows"], loop["p_top"] = [loop["rows"][-1]], solver.pressure()
+        loop["end_pressure"] = _settled_end_pressure(loop["p_top"], loop["p_loading"], sim,
+                                                     rho_max, "slipped at the first stair")
+        loop["slope"], loop["step"] = solid_slope, None
+        return False
+    loop["k"] += 1
+    # a stair that did not lower the pressure (contacts opening, rattlers): take longer ones
+    loop["slope"] = measured if measured > 0 else loop["slope"] / 3.0
+    loop["top_slope"] = loop["top_slope"] or loop["slope"]
+    if solver.pressure() <= loop["end_pressure"] or \
+            solver.density() <= initial_density * (1 + 1e-9):
+        return True
+    # the foot: the grains have come apart but for a small residual pressure of flattened
+    # contacts, which falls ever more slowly; the fitter continues the branch to zero
+    return solver.pressure() < 0.1 * loop["p_top"] and \
+        loop["slope"] < 0.05 * loop["top_slope"]

@@ -313,3 +313,42 @@ def test_selective_mass_scaling_lifts_the_step_and_keeps_the_statics():
     assert K_fit == pytest.approx(ELASTIC_QUARTZ.bulk_modulus, rel=0.01)
     assert h["balance_error"][-1] < 0.01
     assert h["density"][-1] == pytest.approx(QUARTZ.density * np.exp(strain[-1]), rel=1e-9)
+
+
+def test_mass_scaling_redone_on_a_deformed_mesh_lifts_the_step_and_keeps_the_statics():
+    """el.mass_scale_factors_deformed (the quasi-static unloading's): on a deformed mesh the
+    scaled tets' stable steps reach the target exactly (never above ``longest``), the others
+    keep theirs; FemSolver.rescale_mass books the kinetic energy the new masses carry, so the
+    balance is the same before and after, and a cube held at its static state stays there."""
+    ringing = _hydrostatic_hold(0.0, 6)          # moving nodes: the kinetic energy jumps
+    x, tets, vol0 = ringing.state.x, ringing.tets, ringing.vol0
+    base = ringing.density_scale
+    length = el.characteristic_length(x, tets) * np.sqrt(base * vol0 / el.tet_volumes(x, tets))
+    fraction = 0.9
+    scale = el.mass_scale_factors_deformed(x, tets, vol0, base, fraction)
+    target = fraction * np.median(length)
+    scaled = scale > base
+    assert 0 < scaled.sum() < len(tets)
+    assert np.allclose(length[scaled] * np.sqrt(scale[scaled] / base[scaled]), target,
+                       rtol=1e-12)
+    assert np.all(length[~scaled] >= target)
+    capped = el.mass_scale_factors_deformed(x, tets, vol0, base, fraction, 0.8 * target)
+    assert np.min(length * np.sqrt(capped / base)) == pytest.approx(0.8 * target, rel=1e-12)
+    assert 0 < np.sum(capped > base) < scaled.sum()
+
+    before = ringing.energies()
+    ringing.rescale_mass(scale)
+    after = ringing.energies()
+    assert after["kinetic"] > before["kinetic"] > 0.0
+    assert after["balance_error"] == pytest.approx(before["balance_error"], abs=1e-12)
+    ringing.run(StopWhen(steps=300))
+    assert ringing.energies()["balance_error"] < 0.01
+
+    held = _hydrostatic_hold(0.7, 40)
+    p, dt = held.pressure(), held.state.dt
+    held.rescale_mass(el.mass_scale_factors_deformed(held.state.x, held.tets, held.vol0,
+                                                     held.density_scale, fraction))
+    assert held.added_mass_fraction > 0.0
+    held.run(StopWhen(steps=300))
+    assert held.state.dt > 1.05 * dt
+    assert held.pressure() == pytest.approx(p, rel=1e-6)

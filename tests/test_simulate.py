@@ -299,6 +299,66 @@ def test_a_rho_max_without_a_branch_is_left_out_with_a_warning(tmp_path, monkeyp
     warnings = [line for line in said if line.startswith("warning:")]
     assert len(warnings) == 1 and "2670.0" in warnings[0] and "left out" in warnings[0]
 
+    # resumed: the left-out ρmax is not run again, and says so again
+    def no_rerun(mesh_, cfg_, material, checkpoint, rho_max, *args):
+        raise AssertionError(f"unloading from {rho_max} run again")
+
+    monkeypatch.setattr(sm, "_unload", no_rerun)
+    said = []
+    resumed = sm.run_protocol(dataclasses.replace(mesh), cfg, tmp_path, resume=True,
+                              log=said.append)
+    assert [round(b.attrs["checkpoint_rho_max"]) for b in resumed.unloading] == [2680]
+    assert len([line for line in said if line.startswith("warning:")]) == 1
+
+
+def test_a_killed_unloading_resumes_between_stairs_to_the_same_branch(tmp_path, monkeypatch):
+    """A quasi-static branch is checkpointed between stairs (simulation.checkpoint_seconds);
+    killed in a hold and resumed, it gives the uninterrupted branch bit for bit, with the
+    unloading's own mass scaling restored, and leaves no partial file."""
+    from porous_eos.fem.element import box_tet_mesh
+
+    mesh = box_tet_mesh(3, 1e-3, jitter=0.2, seed=2)
+    cfg = load_config("draft", overrides={
+        "fem": {"mass_scaling": 0.0}, "material": {"yield_stress": 1e15},
+        "simulation": {"rho_max": [2680.0], "target_density": 2680.0,
+                       "unloading_workers": 1, "checkpoint_seconds": 1.0}})
+
+    def rescale(solver, fem, fraction):
+        # a uniformly squeezed cube has no squashed tet to lift: every fifth tet 1.5x heavier
+        scale = solver.density_scale.copy()
+        scale[::5] *= 1.5
+        solver.rescale_mass(scale)
+
+    monkeypatch.setattr(sm, "_rescale_mass", rescale)
+    reference = sm.run_protocol(mesh, cfg, tmp_path / "reference", log=lambda *_: None)
+    assert reference.unloading[0].attrs["added_mass_fraction"] > 0.0
+    assert reference.unloading[0].attrs["stairs"] >= 4
+
+    clock = iter(range(0, 10 ** 6, 10))  # 10 s between polls: a checkpoint after every stair
+    monkeypatch.setattr(sm, "_clock", lambda: next(clock))
+    real_hold, holds = sm._hold, {"n": 0}
+
+    def dying_hold(*args):
+        holds["n"] += 1
+        if holds["n"] == 4:
+            raise KeyboardInterrupt   # in the third stair's hold, two stairs checkpointed
+        return real_hold(*args)
+
+    monkeypatch.setattr(sm, "_hold", dying_hold)
+    work = tmp_path / "killed"
+    with pytest.raises(KeyboardInterrupt):
+        sm.run_protocol(mesh, cfg, work, log=lambda *_: None)
+    assert (work / "unloading_0_partial.h5").exists()
+    holds["n"] = -10 ** 6
+    resumed = sm.run_protocol(mesh, cfg, work, resume=True, log=lambda *_: None)
+    resumed_holds = holds["n"] + 10 ** 6
+    assert resumed_holds == reference.unloading[0].attrs["stairs"] - 2  # from stair 3 on
+    assert not (work / "unloading_0_partial.h5").exists()
+    a, b = resumed.unloading[0], reference.unloading[0]
+    np.testing.assert_array_equal(a.pressure, b.pressure)
+    np.testing.assert_array_equal(a.density, b.density)
+    assert a.attrs == b.attrs
+
 
 def test_unloadings_in_worker_processes_equal_the_serial_ones(tmp_path):
     """simulation.unloading_workers runs the branches in one-thread processes; the branches

@@ -46,12 +46,14 @@ tests compare against):
   integrated into :attr:`GrainContact.friction_work`. Friction is applied at the node and at
   the face point, which are g apart: it leaves a couple of size g F_t (g << h), as in every
   node-to-segment scheme.
-* **Broad phase.** A uniform grid whose cell is the largest triangle box widened by
+* **Broad phase.** A uniform grid whose cell is the median triangle box widened by
   reach + margin; each triangle registered in the cells its widened box touches, each surface
-  node tests the triangles of its own cell (branch-free box test). The candidate lists are kept
-  until some surface node has moved more than margin/2 since the build: a node and a face then
-  moved by at most margin together, so no pair within ``reach`` can be missed. O(N) in surface
-  nodes.
+  node tests the triangles of its own cell (branch-free box test), and keeps those within
+  reach + margin of it (exact closest-point distance: the box test alone let through twice as
+  many). The candidate lists are kept until some surface node has moved more than margin/2
+  since the build: a node and a face's vertices then moved by at most margin/2 each, and the
+  distance from a point to a triangle changes by no more than the largest of those moves, so no
+  pair within ``reach`` can be missed. O(N) in surface nodes.
 * **Coherence skip.** A record (surface node x other body) found *outside* that body at clearance
   g (its distance to the body's nearest candidate face; g - reach when it lies inside beyond
   reach) cannot come into contact before the node and the face have moved g relative to each
@@ -61,6 +63,13 @@ tests compare against):
   every step (tests/test_contact.py compares the two over a dynamic run); in a loaded RVE most
   records are near but apart, and the narrow phase, 2.6x the element pass on a 12-grain RVE at
   h = L/12 before, evaluates only those that might touch.
+* **Nearest-face pruning.** A record evaluates first the face that was nearest at its last
+  evaluation, then skips every candidate that cannot be as near: a face at distance d from the
+  node at the build is now at least d - (the node's displacement + the largest displacement of
+  the face's vertices since the build) away. The nearest face and its ties are exactly those
+  of the full scan (ties are within 1e-9, skips need 1e-6). At full closure, where most records
+  touch and cannot be skipped, this cut the narrow phase 2x (standard RVE at 2820 kg/m^3:
+  contact 17.8 -> 7.9 ms a step with the exact-distance broad phase, elements 6 ms).
 * **Statistics.** Contacting nodes: distinct surface nodes in contact with at least one body.
   Body pairs: distinct unordered (A, B) with a contact in either pass. Contact area: the sum
   over contacting nodes of their tributary area (a third of each adjacent surface triangle),
@@ -208,10 +217,24 @@ def _node_cell(x, node, origin, inv_cell, dims):
     return (i * dims[1] + j) * dims[2] + k
 
 
+@njit(cache=True, error_model="numpy")
+def _distance2(x, tris, t, px, py, pz):
+    """Squared closest-point distance from p to triangle t."""
+    ia, ib, ic = tris[t, 0], tris[t, 1], tris[t, 2]
+    wa, wb, wc, _ = closest_point_weights(px, py, pz, x[ia, 0], x[ia, 1], x[ia, 2],
+                                          x[ib, 0], x[ib, 1], x[ib, 2],
+                                          x[ic, 0], x[ic, 1], x[ic, 2])
+    qx = wa * x[ia, 0] + wb * x[ib, 0] + wc * x[ic, 0]
+    qy = wa * x[ia, 1] + wb * x[ib, 1] + wc * x[ic, 1]
+    qz = wa * x[ia, 2] + wb * x[ib, 2] + wc * x[ic, 2]
+    return (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def count_candidates(x, snodes, snode_body, tri_body, cell_start, cell_tris, cell_box, origin,
                      inv_cell, dims):
-    """Per surface node: the number of other-body triangles whose widened box holds it."""
+    """Per surface node: the number of other-body triangles whose widened box holds it (an
+    upper bound on its candidates)."""
     counts = np.zeros(snodes.shape[0], dtype=np.int64)
     for s in prange(snodes.shape[0]):
         node = snodes[s]
@@ -230,42 +253,65 @@ def count_candidates(x, snodes, snode_body, tri_body, cell_start, cell_tris, cel
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def fill_candidates(x, snodes, snode_body, tri_body, cell_start, cell_tris, cell_box, origin,
-                    inv_cell, dims, cand_start):
-    """The candidate triangles of each surface node (CSR by cand_start), sorted by (body,
-    triangle) so that each other body is one contiguous run, and the number of runs (distinct
-    other bodies) per node."""
-    cand_tri = np.empty(cand_start[-1], dtype=np.int64)
+def fill_candidates(x, tris, snodes, snode_body, tri_body, cell_start, cell_tris, cell_box,
+                    origin, inv_cell, dims, inflate2, box_start):
+    """The candidate triangles of each surface node, those within sqrt(inflate2) of it (of the
+    box hits, counted by :func:`count_candidates` and laid out by box_start), with their
+    distances at x, sorted by (body, triangle) so that each other body is one contiguous run;
+    per node the number of candidates and of runs (distinct other bodies)."""
+    cand_tri = np.empty(box_start[-1], dtype=np.int64)
+    cand_dist = np.empty(box_start[-1])
+    counts = np.zeros(snodes.shape[0], dtype=np.int64)
     runs = np.zeros(snodes.shape[0], dtype=np.int64)
     for s in prange(snodes.shape[0]):
-        if cand_start[s + 1] == cand_start[s]:
-            continue  # no candidate (most nodes away from other bodies): skip the cell scan
+        if box_start[s + 1] == box_start[s]:
+            continue  # no box hit (most nodes away from other bodies): skip the cell scan
         node = snodes[s]
         px, py, pz = x[node, 0], x[node, 1], x[node, 2]
         body = snode_body[s]
         cell = _node_cell(x, node, origin, inv_cell, dims)
-        pos = cand_start[s]
+        first = box_start[s]
+        pos = first
         for c in range(cell_start[cell], cell_start[cell + 1]):
             t = cell_tris[c]
             hit = ((px >= cell_box[c, 0]) & (px <= cell_box[c, 1]) & (py >= cell_box[c, 2])
                    & (py <= cell_box[c, 3]) & (pz >= cell_box[c, 4]) & (pz <= cell_box[c, 5])
                    & (tri_body[t] != body))
             if hit:
-                cand_tri[pos] = t
-                pos += 1
+                d2 = _distance2(x, tris, t, px, py, pz)
+                if d2 <= inflate2:
+                    cand_tri[pos] = t
+                    cand_dist[pos] = math.sqrt(d2)
+                    pos += 1
+        counts[s] = pos - first
         # stable insertion sort by body (triangles arrive in ascending order per cell)
-        for i in range(cand_start[s] + 1, cand_start[s + 1]):
+        for i in range(first + 1, pos):
             t = cand_tri[i]
+            d = cand_dist[i]
             j = i - 1
-            while j >= cand_start[s] and tri_body[cand_tri[j]] > tri_body[t]:
+            while j >= first and tri_body[cand_tri[j]] > tri_body[t]:
                 cand_tri[j + 1] = cand_tri[j]
+                cand_dist[j + 1] = cand_dist[j]
                 j -= 1
             cand_tri[j + 1] = t
+            cand_dist[j + 1] = d
         r = 0
-        for i in range(cand_start[s], cand_start[s + 1]):
-            r += (i == cand_start[s]) or (tri_body[cand_tri[i]] != tri_body[cand_tri[i - 1]])
+        for i in range(first, pos):
+            r += (i == first) or (tri_body[cand_tri[i]] != tri_body[cand_tri[i - 1]])
         runs[s] = r
-    return cand_tri, runs
+    return cand_tri, cand_dist, counts, runs
+
+
+@njit(cache=True, error_model="numpy")
+def compact_candidates(box_start, cand_start, cand_tri, cand_dist):
+    """The candidates moved from their box-hit slots (box_start) to the CSR of cand_start."""
+    out_tri = np.empty(cand_start[-1], dtype=np.int64)
+    out_dist = np.empty(cand_start[-1])
+    for s in range(cand_start.shape[0] - 1):
+        for i in range(cand_start[s + 1] - cand_start[s]):
+            out_tri[cand_start[s] + i] = cand_tri[box_start[s] + i]
+            out_dist[cand_start[s] + i] = cand_dist[box_start[s] + i]
+    return out_tri, out_dist
 
 
 @njit(cache=True, error_model="numpy")
@@ -288,9 +334,10 @@ def fill_runs(cand_start, cand_tri, tri_body, node_run_start):
 
 
 @njit(cache=True, error_model="numpy")
-def surface_travel(x, x_ref, x_last, snodes):
+def surface_travel(x, x_ref, x_last, snodes, moved):
     """(largest squared displacement of a surface node since the reference positions, largest
-    displacement since x_last); x_last is updated to x. Serial: it is memory-bound and short,
+    displacement since x_last); x_last is updated to x and moved[s] set to each surface node's
+    displacement since the reference positions. Serial: it is memory-bound and short,
     cheaper than waking threads (PERFORMANCE.md: a parallel region costs far more than this
     loop when the machine is shared)."""
     m_ref = 0.0
@@ -300,7 +347,9 @@ def surface_travel(x, x_ref, x_last, snodes):
         dx = x[node, 0] - x_ref[s, 0]
         dy = x[node, 1] - x_ref[s, 1]
         dz = x[node, 2] - x_ref[s, 2]
-        m_ref = max(m_ref, dx * dx + dy * dy + dz * dz)
+        d2 = dx * dx + dy * dy + dz * dz
+        moved[s] = math.sqrt(d2)
+        m_ref = max(m_ref, d2)
         dx = x[node, 0] - x_last[s, 0]
         dy = x[node, 1] - x_last[s, 1]
         dz = x[node, 2] - x_last[s, 2]
@@ -312,14 +361,23 @@ def surface_travel(x, x_ref, x_last, snodes):
 
 
 @njit(cache=True, error_model="numpy")
+def triangle_moves(tri_snode, moved, tri_moved):
+    """The largest displacement of each triangle's vertices since the build (m), from the
+    surface nodes' (tri_snode: the triangles' vertices as surface-node indices)."""
+    for t in range(tri_snode.shape[0]):
+        tri_moved[t] = max(moved[tri_snode[t, 0]], max(moved[tri_snode[t, 1]],
+                                                        moved[tri_snode[t, 2]]))
+
+
+@njit(cache=True, error_model="numpy")
 def grid_extent(x, tris, snodes):
-    """(largest axis extent of a triangle box, lower corner and upper corner of the surface
-    nodes): what sizes the grid."""
-    big = 0.0
+    """(largest axis extent of each triangle's box, lower corner and upper corner of the
+    surface nodes): what sizes the grid."""
+    big = np.zeros(tris.shape[0])
     for t in range(tris.shape[0]):
         for d in range(3):
             u, v, w = x[tris[t, 0], d], x[tris[t, 1], d], x[tris[t, 2], d]
-            big = max(big, max(u, max(v, w)) - min(u, min(v, w)))
+            big[t] = max(big[t], max(u, max(v, w)) - min(u, min(v, w)))
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
     for s in range(snodes.shape[0]):
@@ -397,28 +455,59 @@ def _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc):
 def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k_node,
                  node_inv_mass, body_inv_mass_max, cap_coeff, reach2, friction, friction_velocity,
                  run_active, run_tri, run_w, run_f, run_k, run_energy, run_power,
-                 travel, run_clear_until):
+                 travel, run_clear_until, cand_dist, moved, tri_moved, cand_d2):
     """One contact record per run (surface node x other body): whether it is active, the face,
     the weights, the force on the node, the energy and the friction power. Parallel over runs,
     each run writing only its own record: race-free.
 
     cap_coeff = beta^2 / (2 dt_solid^2) (0 = no stiffness cap). travel: S, the summed largest
     surface-node displacement so far (m); run_clear_until: the S up to which each record is
-    known to stay out of contact (module docstring, coherence skip; -inf = evaluate)."""
-    tie_lo = 1.0 - TIE_TOLERANCE
+    known to stay out of contact (module docstring, coherence skip; -inf = evaluate).
+    cand_dist: each candidate's distance at the build (m); moved, tri_moved: each surface
+    node's and each triangle's largest vertex displacement since the build (m); run_tri: on
+    entry the face nearest at the record's last evaluation (-1: none), on exit the nearest
+    now; cand_d2: scratch, one per candidate."""
     tie_hi = 1.0 + TIE_TOLERANCE
+    # a skipped face must be provably farther than the ties: a margin over round-off
+    prune_hi = 1.0 + 1e3 * TIE_TOLERANCE
     reach = math.sqrt(reach2)
     for r in prange(run_snode.shape[0]):
         if travel < run_clear_until[r]:
             continue  # still clear since its last evaluation: inactive, record unchanged
         node = snodes[run_snode[r]]
+        moved_p = moved[run_snode[r]]
         px, py, pz = x[node, 0], x[node, 1], x[node, 2]
+        c0, c1 = run_start[r], run_start[r + 1]
+        # Pass 1, the nearest distance. Seeded with the face that was nearest last time, the
+        # others are skipped when they cannot be as near: a face at distance d from the node at
+        # the build is now at least d - (the node's move + its vertices' largest move) away.
         best_d2 = np.inf
+        last = run_tri[r]
+        for c in range(c0, c1):
+            cand_d2[c] = np.inf
+            if cand_tri[c] == last:
+                cand_d2[c] = _distance2(x, tris, last, px, py, pz)
+                best_d2 = cand_d2[c]
+        for c in range(c0, c1):
+            t = cand_tri[c]
+            if t == last:
+                continue
+            bound = cand_dist[c] - moved_p - tri_moved[t]
+            if bound > 0.0 and bound * bound > best_d2 * prune_hi:
+                continue
+            cand_d2[c] = _distance2(x, tris, t, px, py, pz)
+            best_d2 = min(best_d2, cand_d2[c])
+        # Pass 2, the faces tied with the nearest (a closest point on a shared edge or vertex)
+        # in triangle order: the pseudo-normal sums their shares, the force goes to the face p
+        # lies most squarely behind, then the lowest index (the reference's rule).
+        limit = best_d2 * tie_hi
         best_align = -np.inf
         best_t = -1
         bwa = bwb = bwc = 0.0
         psx = psy = psz = 0.0
-        for c in range(run_start[r], run_start[r + 1]):
+        for c in range(c0, c1):
+            if not cand_d2[c] <= limit:
+                continue
             t = cand_tri[c]
             ia, ib, ic = tris[t, 0], tris[t, 1], tris[t, 2]
             wa, wb, wc, _ = closest_point_weights(px, py, pz, x[ia, 0], x[ia, 1], x[ia, 2],
@@ -427,22 +516,16 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
             qx = wa * x[ia, 0] + wb * x[ib, 0] + wc * x[ic, 0]
             qy = wa * x[ia, 1] + wb * x[ib, 1] + wc * x[ic, 1]
             qz = wa * x[ia, 2] + wb * x[ib, 2] + wc * x[ic, 2]
-            d2 = (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
-            if d2 > best_d2 * tie_hi:
-                continue
             align = _alignment(x, ia, ib, ic, qx - px, qy - py, qz - pz)
             nx, ny, nz, weight = _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc)
-            if d2 < best_d2 * tie_lo:
-                psx, psy, psz = weight * nx, weight * ny, weight * nz
-            else:  # q on an edge or vertex this face shares with the best so far
-                psx += weight * nx
-                psy += weight * ny
-                psz += weight * nz
-            if d2 < best_d2 * tie_lo or align > best_align:
-                best_d2 = d2
+            psx += weight * nx
+            psy += weight * ny
+            psz += weight * nz
+            if align > best_align:
                 best_align = align
                 best_t = t
                 bwa, bwb, bwc = wa, wb, wc
+        run_tri[r] = best_t
         run_active[r] = 0
         run_energy[r] = 0.0
         run_power[r] = 0.0
@@ -624,6 +707,7 @@ class GrainContact:
         self.snode_body = self.node_body[self.snodes]
         self._snode_index = np.full(len(self.node_body), -1, dtype=np.int64)
         self._snode_index[self.snodes] = np.arange(len(self.snodes))
+        self._tri_snode = self._snode_index[self.tris]
         self.element_size = float(element_size)
         self.reach = penetration_limit * self.element_size
         self.margin = search_margin * self.element_size
@@ -670,8 +754,13 @@ class GrainContact:
         """Build the grid and the candidate lists at positions x."""
         x = np.ascontiguousarray(x, dtype=np.float64)
         inflate = self.reach + self.margin
-        biggest, origin, top = grid_extent(x, self.tris, self.snodes)
-        cell = biggest + 2.0 * inflate
+        extents, origin, top = grid_extent(x, self.tris, self.snodes)
+        # A cell of the median widened triangle box: each triangle is registered in every cell
+        # its box touches, so any size is correct; sized on the largest box (a few cut-face
+        # triangles reach 4 h), one cell held ~900 boxes in a dense RVE and every node scanned
+        # them all (the rebuild took 6x a whole step). Smaller cells bin more slowly (serial)
+        # than they save in box tests.
+        cell = float(np.median(extents)) + 2.0 * inflate if len(extents) else 1.0
         extent = top - origin
         max_cells = max(_MAX_CELLS_PER_NODE * len(self.snodes), 4096)
         while np.prod(np.floor(extent / cell) + 1) > max_cells:
@@ -679,17 +768,22 @@ class GrainContact:
         dims = (np.floor(extent / cell) + 1).astype(np.int64)
         cell_start, cell_tris, cell_box = bin_triangles(x, self.tris, inflate, origin,
                                                         1.0 / cell, dims)
-        args = (x, self.snodes, self.snode_body, self.tri_body, cell_start, cell_tris, cell_box,
-                origin, 1.0 / cell, dims)
-        counts = count_candidates(*args)
+        box_hits = count_candidates(x, self.snodes, self.snode_body, self.tri_body, cell_start,
+                                    cell_tris, cell_box, origin, 1.0 / cell, dims)
+        box_start = np.concatenate(([0], np.cumsum(box_hits)))
+        cand_tri, cand_dist, counts, runs = fill_candidates(
+            x, self.tris, self.snodes, self.snode_body, self.tri_body, cell_start, cell_tris,
+            cell_box, origin, 1.0 / cell, dims, inflate ** 2, box_start)
         self.cand_start = np.concatenate(([0], np.cumsum(counts)))
-        self.cand_tri, runs = fill_candidates(*args, self.cand_start)
+        self.cand_tri, self.cand_dist = compact_candidates(box_start, self.cand_start, cand_tri,
+                                                           cand_dist)
+        self.cand_d2 = np.empty(len(self.cand_tri))
         node_run_start = np.concatenate(([0], np.cumsum(runs)))
         self.run_start, self.run_snode = fill_runs(self.cand_start, self.cand_tri,
                                                    self.tri_body, node_run_start)
         n_runs = len(self.run_snode)
         self.run_active = np.zeros(n_runs, dtype=np.uint8)
-        self.run_tri = np.zeros(n_runs, dtype=np.int64)
+        self.run_tri = np.full(n_runs, -1, dtype=np.int64)
         self.run_w = np.zeros((n_runs, 3))
         self.run_f = np.zeros((n_runs, 3))
         self.run_k = np.zeros(n_runs)
@@ -699,6 +793,8 @@ class GrainContact:
         self.snode_area = tributary_areas(x, self.tris, self._snode_index)
         self._x_build = x[self.snodes]
         self._x_last = self._x_build.copy()
+        self.snode_moved = np.zeros(len(self.snodes))
+        self.tri_moved = np.zeros(len(self.tris))
         self.travel = 0.0
         self.rebuilds += 1
 
@@ -716,11 +812,13 @@ class GrainContact:
         if self._x_build is None:
             self.rebuild(x)
         else:
-            moved2, step = surface_travel(x, self._x_build, self._x_last, self.snodes)
+            moved2, step = surface_travel(x, self._x_build, self._x_last, self.snodes,
+                                          self.snode_moved)
             if moved2 > (0.5 * self.margin) ** 2:
                 self.rebuild(x)
             else:
                 self.travel += step
+                triangle_moves(self._tri_snode, self.snode_moved, self.tri_moved)
         if not self.coherence_skip:
             self.run_clear_until.fill(-np.inf)
         narrow_phase(x, v, self.tris, self.tri_body, self.snodes, self.run_start, self.run_snode,
@@ -728,7 +826,8 @@ class GrainContact:
                      self._cap_coeff,
                      self.reach ** 2, self.friction, self.friction_velocity, self.run_active,
                      self.run_tri, self.run_w, self.run_f, self.run_k, self.run_energy,
-                     self.run_power, self.travel, self.run_clear_until)
+                     self.run_power, self.travel, self.run_clear_until, self.cand_dist,
+                     self.snode_moved, self.tri_moved, self.cand_d2)
         energy, power, self.records = scatter_forces(
             force, self.tris, self.snodes, self.run_snode, self.run_active, self.run_tri,
             self.run_w, self.run_f, self.run_energy, self.run_power)

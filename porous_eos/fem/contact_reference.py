@@ -158,13 +158,13 @@ def _angle_weights(x, tris, w):
 
 
 def broad_phase_pairs(x, tris, tri_body, snodes, snode_body, inflate):
-    """All (surface node, triangle) pairs of different bodies with the node inside the
-    triangle's axis-aligned box widened by ``inflate`` on every side (brute force)."""
-    tx = x[tris]
-    lo, hi = tx.min(axis=1) - inflate, tx.max(axis=1) + inflate
+    """All (surface node, triangle) pairs of different bodies within ``inflate`` of each other
+    (closest-point distance; brute force)."""
+    a, b, c = x[tris[:, 0]], x[tris[:, 1]], x[tris[:, 2]]
     pairs = set()
     for node, body in zip(snodes, snode_body):
         p = x[node]
-        inside = np.all((p >= lo) & (p <= hi), axis=1) & (tri_body != body)
-        pairs.update((int(node), int(t)) for t in np.flatnonzero(inside))
+        q, _, _ = closest_point_on_triangle(p[None, :], a, b, c)
+        near = (np.sum((q - p) ** 2, axis=1) <= inflate * inflate) & (tri_body != body)
+        pairs.update((int(node), int(t)) for t in np.flatnonzero(near))
     return pairs

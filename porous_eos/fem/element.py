@@ -97,6 +97,20 @@ def mass_scale_factors(x: np.ndarray, tets: np.ndarray, fraction: float) -> np.n
     return np.maximum(1.0, (fraction * np.median(length) / length) ** 2)
 
 
+def mass_scale_factors_deformed(x: np.ndarray, tets: np.ndarray, vol0: np.ndarray,
+                                base_scale: np.ndarray, fraction: float,
+                                longest: float = np.inf) -> np.ndarray:
+    """Selective mass scaling of a deformed mesh: the density factors s_e >= base_scale that
+    lift each tet's stable step at positions x to ``fraction`` times the median tet's (and no
+    further than ``longest``, m, in units of l). A tet keeps its mass rho_s s_e vol0, so its
+    density at x is rho_s s_e vol0 / vol and its step l(x) sqrt(s_e vol0 / vol) / c_s. Near
+    full closure a few hundred squashed tets (of 1e5) set the step at a quarter of the median;
+    lifting them adds about 0.1 % of the mass and takes 2-3x fewer steps."""
+    length = characteristic_length(x, tets) * np.sqrt(base_scale * vol0 / tet_volumes(x, tets))
+    target = min(fraction * float(np.median(length)), longest)
+    return base_scale * np.maximum(1.0, (target / length) ** 2)
+
+
 def boundary_faces(tets: np.ndarray) -> np.ndarray:
     """Faces used by exactly one tet, outward by the right-hand rule (n_tris, 3)."""
     # face opposite node a, ordered so that its normal points away from node a

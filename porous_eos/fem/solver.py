@@ -224,7 +224,8 @@ class FemSolver:
 
     def __init__(self, mesh, material, programme: wl.WallProgramme, fem, *,
                  force_terms=(), state: Optional[FemState] = None, chunks: Optional[int] = None,
-                 wall_lo=None, wall_hi=None, initial_velocity=None, damping: float = 0.0):
+                 wall_lo=None, wall_hi=None, initial_velocity=None, damping: float = 0.0,
+                 density_scale: Optional[np.ndarray] = None):
         if fem.element not in ELEMENT_TYPES:
             raise ValueError(f"fem.element {fem.element!r} not in {ELEMENT_TYPES}")
         self.mesh = mesh
@@ -251,10 +252,14 @@ class FemSolver:
         # the grains' true mass (the density the run reports) and the lumped mass the dynamics
         # use, which selective mass scaling raises on the few smallest tets (fem.mass_scaling)
         self.grain_mass = float(self.material.density * self.nodal_vol0.sum())
-        self.density_scale = el.mass_scale_factors(x0, self.tets, fem.mass_scaling)
+        # density_scale: factors set before (a resumed run that had rescaled, rescale_mass)
+        self.density_scale = el.mass_scale_factors(x0, self.tets, fem.mass_scaling) \
+            if density_scale is None else np.asarray(density_scale, dtype=np.float64)
         self.mass = self.material.density * el.nodal_volumes(x0, self.tets, len(x0),
                                                              self.density_scale)
         self.added_mass_fraction = float(self.mass.sum()) / self.grain_mass - 1.0
+        #: upper bound on the step (s): what another term's stability was sized for
+        self.max_time_step = np.inf
         # one chunk per thread; on small meshes the cost of waking threads (about 0.5 ms a step
         # on a loaded 2-core machine) exceeds the work, so they run on one thread
         n_chunks = chunks or fem.threads or \
@@ -288,6 +293,20 @@ class FemSolver:
         terms, self.force_terms = self.force_terms, []
         for term in terms:
             self.add_force_term(term)
+
+    def rescale_mass(self, density_scale: np.ndarray):
+        """New density factors of the tets (selective mass scaling, ``el.mass_scale_factors``)
+        from here on. The kinetic energy the new masses carry at the present velocities
+        beyond the old is booked as initial kinetic energy, so the energy balance stays closed;
+        at the end of a loading the nodes move slowly and the jump is ~1e-6 of the work."""
+        new_mass = self.material.density * el.nodal_volumes(self.mesh.nodes, self.tets,
+                                                            len(self.mass), density_scale)
+        jump = 0.5 * float(np.sum((new_mass - self.mass)[:, None] * self.state.v ** 2))
+        self.state.energy[ENERGY_NAMES.index("initial_kinetic")] += jump
+        self.state.energy[ENERGY_NAMES.index("kinetic")] += jump
+        self.density_scale = np.asarray(density_scale, dtype=np.float64)
+        self.mass = new_mass
+        self.added_mass_fraction = float(self.mass.sum()) / self.grain_mass - 1.0
 
     def add_force_term(self, term):
         """Add an extra force term (module doc); its state is restored from the solver's state
@@ -372,7 +391,8 @@ class FemSolver:
                 term.add_forces(s.x, s.v, self.f_extra, s.dt, s.time)
         eo = self.element_out
         work = eo[:, :3].sum(axis=0)
-        dt_next = fem.time_step_safety * float(eo[:, el.OUT_MIN_DT].min())
+        dt_next = min(fem.time_step_safety * float(eo[:, el.OUT_MIN_DT].min()),
+                      self.max_time_step)
         self._check(work, float(eo[:, el.OUT_MIN_VOLUME_RATIO].min()), dt_next)
         if s.dt_reference == 0.0:
             s.dt_reference = dt_next

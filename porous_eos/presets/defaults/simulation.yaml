@@ -25,6 +25,8 @@ simulation:
   unloading_dwell: 0.0           # continuous method: wave crossings the walls hold at rho_max
                                  #   before unloading (0 = none)
   loading_damping: 0.0            # local damping while loading (0 = none, as the paper)
+  unloading_mass_scaling: 0.5    # quasi-static method: mass scaling redone at rho_max (standard
+                                 #   RVE at 2820 kg/m^3: 853 tets, +0.13 % mass, 3.5x the step)
   unloading_damping: 0.7          # ... while holding and unloading: PFC's usual 0.7 settles
                                  #   the 80-grain RVE to 1e-4 in P within ~5 crossings
   unloading_output_steps: 10     # continuous method: steps between unloading history rows (the
