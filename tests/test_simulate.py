@@ -271,6 +271,47 @@ def test_quasi_static_stairs_follow_the_configured_drops(tmp_path):
     assert branch.attrs["stairs"] == len(branch) - 1 == 4
 
 
+def test_a_first_stair_that_drops_too_far_restarts_the_branch_from_there(tmp_path,
+                                                                         monkeypatch):
+    """The first stair assumes the solid's stiffness, so a drop of more than twice its target
+    means the grains slipped: the branch starts again from the slipped state, with the solid's
+    slope again. Forced here by a first wall pulse 4x too long on the elastic cube: one
+    restart, the branch begins at the state after it, its stairs take the configured drops of
+    the new top pressure, and every point still lies on P = K ln(rho / rho_s)."""
+    cfg = load_config("draft", overrides={"fem": {"mass_scaling": 0.0}, "simulation": {
+        "unloading_stair_drops": [0.05, 0.3]}})
+    mesh, material, checkpoint, rho_max = _squeezed_elastic_cube(tmp_path, cfg)
+    real_programme, calls = sm._stair_programme, {"n": 0}
+
+    def overshooting(sim, start, duration, box_size, density, new_density):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            new_density = density - 4.0 * (density - new_density)
+        return real_programme(sim, start, duration, box_size, density, new_density)
+
+    real_hold, held = sm._hold, []
+
+    def recording_hold(solver, *args):
+        result = real_hold(solver, *args)
+        held.append(solver.pressure())
+        return result
+
+    monkeypatch.setattr(sm, "_stair_programme", overshooting)
+    monkeypatch.setattr(sm, "_hold", recording_hold)
+    branch = sm._unload(mesh, cfg, material, checkpoint, rho_max, 0.9 * material.density,
+                        *sm._solid_wall_box(mesh))
+    assert branch.attrs["collapses"] == 1
+    at_rest, slipped = held[0], held[1]
+    assert at_rest - slipped > 2 * 0.05 * at_rest
+    assert branch.pressure[0] == slipped == branch.attrs["settled_pressure"]
+    assert len(branch) == len(held) - 1
+    drops = -np.diff(branch.pressure) / branch.pressure[0]
+    assert drops[0] == pytest.approx(0.05, rel=0.05)
+    exact = material.bulk_modulus * np.log(branch.density / material.density)
+    squeezed = exact > 0
+    assert np.max(np.abs(branch.pressure - exact)[squeezed]) < 2e-3 * branch.pressure[0]
+
+
 def test_a_rho_max_without_a_branch_is_left_out_with_a_warning(tmp_path, monkeypatch):
     """A ρmax where the RVE at rest carries (almost) nothing gives no branch: one warning line,
     the other branches are kept and the run goes on."""
