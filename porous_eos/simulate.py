@@ -152,34 +152,57 @@ def _new_solver(mesh, cfg, material: Material, programme: WallProgramme, lo, hi,
 # Work folder
 # --------------------------------------------------------------------------------------------
 
-def run_key(mesh, cfg) -> str:
-    """Hash of everything that changes the simulated curves: mesh and physics settings."""
+#: settings that change no curve (how often to checkpoint, what to write besides, how many
+#: processes share the unloadings)
+_NOT_IN_KEYS = ("checkpoint_seconds", "snapshots", "unloading_workers")
+
+
+def run_keys(mesh, cfg) -> tuple[str, str]:
+    """Hashes of everything that changes the simulated curves: (loading key: the mesh and the
+    physics settings but the unloading's ``simulation.unloading_*``; unloading key: those
+    too)."""
     h = hashlib.sha256()
     for a in (mesh.nodes, mesh.tets, mesh.tet_body):
         h.update(np.ascontiguousarray(a).tobytes())
     physics = {k: cfg.to_dict()[k] for k in ("material", "fem", "contact", "simulation")}
-    physics["simulation"] = {k: v for k, v in physics["simulation"].items()
-                             if k not in ("checkpoint_seconds", "snapshots",
-                                          "unloading_workers")}
+    sim = {k: v for k, v in physics.pop("simulation").items() if k not in _NOT_IN_KEYS}
+    physics["simulation"] = {k: v for k, v in sim.items() if not k.startswith("unloading_")}
     h.update(json.dumps(physics, sort_keys=True).encode())
-    return h.hexdigest()[:20]
+    loading = h.hexdigest()[:20]
+    h.update(json.dumps({k: v for k, v in sim.items() if k.startswith("unloading_")},
+                        sort_keys=True).encode())
+    return loading, h.hexdigest()[:20]
 
 
 class WorkFolder:
-    def __init__(self, path: Path, key: str, resume: bool):
+    """The simulation's work folder, marked with the run's keys (run.json). Other physics or
+    mesh: refused. Only other unloading settings (``simulation.unloading_*``) with --resume:
+    the loading and its checkpoints are kept and the unloadings run again."""
+
+    def __init__(self, path: Path, keys: tuple[str, str], resume: bool, log=print):
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=True)
         marker = self.path / "run.json"
+        loading_key, unloading_key = keys
         if marker.exists():
-            stored = json.loads(marker.read_text()).get("key")
-            if stored != key:
-                raise UserError(f"{self.path}: holds a run of other settings (key {stored}, this "
-                                f"run {key}); delete the folder or choose another --out")
+            stored = json.loads(marker.read_text())
+            if stored.get("loading_key") != loading_key:
+                raise UserError(f"{self.path}: holds a run of other settings (key "
+                                f"{stored.get('loading_key', stored.get('key'))}, this run "
+                                f"{loading_key}); delete the folder or choose another --out")
             if not resume:
                 for f in self.path.glob("*.h5"):
                     f.unlink()
+            elif stored.get("unloading_key") != unloading_key:
+                old = sorted(self.path.glob("unloading_*.h5"))
+                log(f"{self.path}: other unloading settings (simulation.unloading_*): the "
+                    f"loading run is kept, {len(old)} unloading file(s) of the old settings "
+                    "are removed and the unloadings run again")
+                for f in old:
+                    f.unlink()
         with atomic_path(marker) as tmp:
-            tmp.write_text(json.dumps({"key": key}) + "\n")
+            tmp.write_text(json.dumps({"loading_key": loading_key,
+                                       "unloading_key": unloading_key}) + "\n")
 
     def file(self, name: str) -> Path:
         return self.path / name
@@ -291,7 +314,7 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     sim = cfg.simulation
     material = Material.from_config(cfg.material)
     # the mesher already numbers nodes and tets in Morton order (meshing/topology.py)
-    work = WorkFolder(Path(workdir), run_key(mesh, cfg), resume)
+    work = WorkFolder(Path(workdir), run_keys(mesh, cfg), resume, log)
     box = mesh.box_length
     grain_mass = float(np.sum(material.density * mesh.nodal_volume))
     initial_density = grain_mass / box ** 3

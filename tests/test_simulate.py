@@ -271,6 +271,32 @@ def test_quasi_static_stairs_follow_the_configured_drops(tmp_path):
     assert branch.attrs["stairs"] == len(branch) - 1 == 4
 
 
+def test_other_unloading_settings_reuse_the_loading_other_physics_is_refused(tmp_path):
+    """The work folder keeps two keys: with only simulation.unloading_* changed, --resume keeps
+    the loading run and runs the unloadings again (as a fresh run with the new settings would);
+    another loading setting is refused in one line."""
+    from porous_eos.errors import UserError
+    from porous_eos.fem.element import box_tet_mesh
+
+    mesh = box_tet_mesh(3, 1e-3, jitter=0.2, seed=2)
+    base = {"fem": {"mass_scaling": 0.0}, "material": {"yield_stress": 1e15},
+            "simulation": {"rho_max": [2680.0], "target_density": 2680.0}}
+    cfg = load_config("draft", overrides=base)
+    other = cfg.replace({"simulation": {"unloading_stair_drops": [0.1, 0.4]}})
+    work = tmp_path / "work"
+    first = sm.run_protocol(mesh, cfg, work, log=lambda *_: None)
+    said = []
+    again = sm.run_protocol(mesh, other, work, resume=True, log=said.append)
+    fresh = sm.run_protocol(mesh, other, tmp_path / "fresh", log=lambda *_: None)
+    assert any("the loading run is kept" in line for line in said), said
+    np.testing.assert_array_equal(again.loading.pressure, first.loading.pressure)
+    np.testing.assert_array_equal(again.unloading[0].pressure, fresh.unloading[0].pressure)
+    assert len(again.unloading[0]) != len(first.unloading[0])
+    with pytest.raises(UserError, match="holds a run of other settings"):
+        sm.run_protocol(mesh, other.replace({"simulation": {"strain_rate": 5e3}}), work,
+                        resume=True, log=lambda *_: None)
+
+
 def test_a_first_stair_that_drops_too_far_restarts_the_branch_from_there(tmp_path,
                                                                          monkeypatch):
     """The first stair assumes the solid's stiffness, so a drop of more than twice its target
