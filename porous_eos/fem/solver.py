@@ -62,8 +62,9 @@ from .material import Material
 ENERGY_NAMES = ("kinetic", "internal", "plastic", "viscous", "wall_work", "contact",
                 "initial_kinetic", "damping")
 ELEMENT_TYPES = ("tet4", "tet4_nodal_pressure")
-#: below this many tets the kernels run on one thread by default (fem.threads = 0)
-PARALLEL_MIN_TETS = 20000
+#: below this many tets the kernels run on one thread by default (fem.threads = 0): the draft
+#: build (14 739 tets) took 60 s on 2 threads against 66 s on one, a 8 482-tet one gains nothing
+PARALLEL_MIN_TETS = 10000
 
 
 class ForceTerm(Protocol):
