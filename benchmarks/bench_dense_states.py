@@ -23,6 +23,8 @@ import time
 
 import numpy as np
 
+from bench_rve import time_contact  # the benchmarks' folder is the script's, on sys.path
+
 
 def timed_hold(mesh, cfg, material, state, steps: int, rescale: float):
     """A damped hold from a copy of ``state``: (seconds per step, contact s/step, rebuild
@@ -38,20 +40,7 @@ def timed_hold(mesh, cfg, material, state, steps: int, rescale: float):
     if rescale > 0.0:
         sm._rescale_mass(solver, cfg.fem, rescale)
         sm._bound_time_step(solver, cfg.fem)
-    contact = solver.force_terms[0]
-    spent = {"contact": 0.0, "rebuild": 0.0}
-
-    def timed(method, key):
-        def wrapper(*args, **kwargs):
-            t0 = time.perf_counter()
-            try:
-                return method(*args, **kwargs)
-            finally:
-                spent[key] += time.perf_counter() - t0
-        return wrapper
-
-    contact.add_forces = timed(contact.add_forces, "contact")
-    contact.rebuild = timed(contact.rebuild, "rebuild")
+    spent = time_contact(solver.force_terms[0])
     solver.run(StopWhen(steps=5))            # compile and first build outside the timing
     spent.update(contact=0.0, rebuild=0.0)
     t0 = time.perf_counter()

@@ -25,6 +25,25 @@ import time
 import numpy as np
 
 
+def time_contact(contact) -> dict:
+    """Wrap the contact's add_forces and rebuild so that they add their seconds to the returned
+    dict ('contact': all of add_forces, rebuilds included; 'rebuild')."""
+    spent = {"contact": 0.0, "rebuild": 0.0}
+
+    def timed(method, key):
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                spent[key] += time.perf_counter() - t0
+        return wrapper
+
+    contact.add_forces = timed(contact.add_forces, "contact")
+    contact.rebuild = timed(contact.rebuild, "rebuild")
+    return spent
+
+
 def timed_loading(grains: int, elements_per_box: int, target: float, seed: int, rate: float):
     """Pack, mesh and load one RVE to ``target``; returns the figures of the loading run."""
     from porous_eos import simulate as sm
@@ -44,19 +63,7 @@ def timed_loading(grains: int, elements_per_box: int, target: float, seed: int, 
     solver = sm._new_solver(mesh, cfg, material,
                             sm.wall_programme(cfg.simulation, mesh.box_length), lo, hi)
     contact = solver.force_terms[0]
-    spent = {"contact": 0.0, "rebuild": 0.0}
-
-    def timed(method, key):
-        def wrapper(*args, **kwargs):
-            t0 = time.perf_counter()
-            try:
-                return method(*args, **kwargs)
-            finally:
-                spent[key] += time.perf_counter() - t0
-        return wrapper
-
-    contact.add_forces = timed(contact.add_forces, "contact")
-    contact.rebuild = timed(contact.rebuild, "rebuild")
+    spent = time_contact(contact)
     # compile outside the timing
     solver.run(StopWhen(steps=2))
     spent.update(contact=0.0, rebuild=0.0)

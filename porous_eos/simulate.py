@@ -598,8 +598,7 @@ def _stair_programme(sim, start_time: float, duration: float, box_size, density:
 
 def _last_row(solver: FemSolver) -> dict:
     """The solver's latest history row as plain floats and lists (JSON round-trips them)."""
-    return {name: np.asarray(values[-1]).tolist()
-            for name, values in solver.history.arrays().items()}
+    return {name: value.tolist() for name, value in solver.history.last_row().items()}
 
 
 def _unload_quasi_static(mesh, cfg, material, checkpoint: Path, rho_max, initial_density, lo,

@@ -218,8 +218,8 @@ def _node_cell(x, node, origin, inv_cell, dims):
 
 
 @njit(cache=True, error_model="numpy")
-def _distance2(x, tris, t, px, py, pz):
-    """Squared closest-point distance from p to triangle t."""
+def _closest_point(x, tris, t, px, py, pz):
+    """The closest point q of triangle t to p: its weights (wa, wb, wc) and (qx, qy, qz)."""
     ia, ib, ic = tris[t, 0], tris[t, 1], tris[t, 2]
     wa, wb, wc, _ = closest_point_weights(px, py, pz, x[ia, 0], x[ia, 1], x[ia, 2],
                                           x[ib, 0], x[ib, 1], x[ib, 2],
@@ -227,6 +227,13 @@ def _distance2(x, tris, t, px, py, pz):
     qx = wa * x[ia, 0] + wb * x[ib, 0] + wc * x[ic, 0]
     qy = wa * x[ia, 1] + wb * x[ib, 1] + wc * x[ic, 1]
     qz = wa * x[ia, 2] + wb * x[ib, 2] + wc * x[ic, 2]
+    return wa, wb, wc, qx, qy, qz
+
+
+@njit(cache=True, error_model="numpy")
+def _distance2(x, tris, t, px, py, pz):
+    """Squared closest-point distance from p to triangle t."""
+    _, _, _, qx, qy, qz = _closest_point(x, tris, t, px, py, pz)
     return (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
 
 
@@ -504,18 +511,14 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
         best_align = -np.inf
         best_t = -1
         bwa = bwb = bwc = 0.0
+        bqx = bqy = bqz = 0.0
         psx = psy = psz = 0.0
         for c in range(c0, c1):
             if not cand_d2[c] <= limit:
                 continue
             t = cand_tri[c]
             ia, ib, ic = tris[t, 0], tris[t, 1], tris[t, 2]
-            wa, wb, wc, _ = closest_point_weights(px, py, pz, x[ia, 0], x[ia, 1], x[ia, 2],
-                                                  x[ib, 0], x[ib, 1], x[ib, 2],
-                                                  x[ic, 0], x[ic, 1], x[ic, 2])
-            qx = wa * x[ia, 0] + wb * x[ib, 0] + wc * x[ic, 0]
-            qy = wa * x[ia, 1] + wb * x[ib, 1] + wc * x[ic, 1]
-            qz = wa * x[ia, 2] + wb * x[ib, 2] + wc * x[ic, 2]
+            wa, wb, wc, qx, qy, qz = _closest_point(x, tris, t, px, py, pz)
             align = _alignment(x, ia, ib, ic, qx - px, qy - py, qz - pz)
             nx, ny, nz, weight = _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc)
             psx += weight * nx
@@ -525,6 +528,7 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
                 best_align = align
                 best_t = t
                 bwa, bwb, bwc = wa, wb, wc
+                bqx, bqy, bqz = qx, qy, qz
         run_tri[r] = best_t
         run_active[r] = 0
         run_energy[r] = 0.0
@@ -534,9 +538,7 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
             continue
         t = best_t
         ia, ib, ic = tris[t, 0], tris[t, 1], tris[t, 2]
-        qx = bwa * x[ia, 0] + bwb * x[ib, 0] + bwc * x[ic, 0]
-        qy = bwa * x[ia, 1] + bwb * x[ib, 1] + bwc * x[ic, 1]
-        qz = bwa * x[ia, 2] + bwb * x[ib, 2] + bwc * x[ic, 2]
+        qx, qy, qz = bqx, bqy, bqz
         gap = math.sqrt(best_d2)
         if (px - qx) * psx + (py - qy) * psy + (pz - qz) * psz >= 0.0:
             # in front of the nearest feature of that body: outside it, by gap

@@ -173,6 +173,10 @@ class History:
     def arrays(self) -> dict:
         return {k: np.array(v) for k, v in self._rows.items()}
 
+    def last_row(self) -> dict:
+        """The latest row, one array per column (without copying the whole history)."""
+        return {k: v[-1] for k, v in self._rows.items()}
+
     def __getitem__(self, key):
         return np.array(self._rows[key])
 
