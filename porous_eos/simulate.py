@@ -375,10 +375,10 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     # ---- unloadings -----------------------------------------------------------------------
     # independent runs from their checkpoints: each writes its branch file, one after the
     # other (the kernels' threads share the cores) or in simulation.unloading_workers processes
-    # of one thread each; the branches are the same either way (parallel = serial,
-    # tests/test_fem). Measured on the draft (3 branches, 2 cores): 2 workers 218 s against
-    # 125 s serial, as the densest branch then runs alone on one thread: workers pay where
-    # branches outnumber the cores several times.
+    # of one thread each over the serial run's chunks (_one_thread); the branches are the same
+    # either way, bit for bit (tests/test_simulate). Measured on 2 cores: the paper mesh
+    # (406 113 tets) two branches in 22 min in 2 workers against 24-30 min each serial; the
+    # standard build 9 min 43 s against 9 min 14 s; the draft (3 branches) 218 s against 125 s.
     todo = [(k, rho_max) for k, rho_max in enumerate(peaks)
             if not (resume and work.file(f"unloading_{k}.h5").exists())]
     for k, rho_max in enumerate(peaks):
@@ -386,8 +386,7 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
         if (k, rho_max) not in todo and _no_branch_reason(done):
             log(f"warning: {_no_branch_reason(done)}; ρmax {rho_max:.1f} kg/m^3 is left out")
     workers = min(sim.unloading_workers or (os.cpu_count() or 1), len(todo))
-    job_cfg = cfg.replace({"fem": {"threads": 1}}) if workers > 1 else cfg
-    jobs = [(mesh, job_cfg, work.file(_peak_name(peaks, rho_max)), rho_max, initial_density,
+    jobs = [(mesh, cfg, work.file(_peak_name(peaks, rho_max)), rho_max, initial_density,
              work.file(f"unloading_{k}.h5")) for k, rho_max in todo]
     left_out = set()
 
@@ -406,7 +405,8 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
         # spawn, not fork: the loading run has started numba's thread pool in this process
         # the densest branches cost most (smaller steps, more contact): they go first
         order = sorted(range(len(jobs)), key=lambda i: -todo[i][1])
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=_one_thread) as ex:
             futures = {ex.submit(_unload_to_file, jobs[i]): todo[i] for i in order}
             for future in as_completed(futures):
                 report(*futures[future], future.result())
@@ -421,6 +421,13 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
                 unloading.append(History.read_group(f["unloading"], str(done)))
     return Branches(loading=loading, unloading=unloading, solid_density=material.density,
                     bulk_modulus=material.bulk_modulus)
+
+
+def _one_thread() -> None:
+    """A worker process's kernels run on one thread, over the chunks the serial run uses (the
+    chunks, not the threads, fix the sums: the branches are the serial run's bit for bit)."""
+    import numba
+    numba.set_num_threads(1)
 
 
 def _no_branch_reason(done: Path) -> str:

@@ -225,16 +225,25 @@ def _squeezed_elastic_cube(tmp_path, cfg):
     return mesh, material, checkpoint, rho_max
 
 
-@pytest.mark.parametrize("method", ["quasi_static", "continuous"])
-def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method):
+# the paper preset's finer stairs and holds (presets/paper.yaml), against the defaults
+PAPER_STAIRS = {"unloading_stair_drops": [0.05, 0.05, 0.05, 0.05, 0.2],
+                "unloading_hold_tolerance": 0.02, "unloading_end_fraction": 0.01}
+
+
+@pytest.mark.parametrize("method, stairs", [("quasi_static", "paper"),
+                                            ("quasi_static", "default"),
+                                            ("continuous", "default")])
+def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method, stairs):
     """P = K ln(rho / rho_s) for a solid cube under hydrostatic strain, so the unloading branch
     must have dP/drho = K / rho and the sound speed sqrt(K / rho_max) (paper eq. 5). The
-    quasi-static branch is equilibrium points, each on the exact curve; the paper's continuous
-    reversal at half the loading speed is a release wave and misses it."""
+    quasi-static branch is equilibrium points, each on the exact curve to within what its holds
+    allow (measured: 0.2 % of P(rho_max) with the paper's holds to 2 % of a stair's drop; the
+    default's 5 % of a 35 % stair allow 1.75 %); the paper's continuous reversal at half the
+    loading speed is a release wave and misses it."""
     from porous_eos.fit import branch_sound_speed
 
-    cfg = load_config("draft", overrides={"fem": {"mass_scaling": 0.0},
-                                          "simulation": {"unloading_method": method}})
+    sim = {"unloading_method": method, **(PAPER_STAIRS if stairs == "paper" else {})}
+    cfg = load_config("draft", overrides={"fem": {"mass_scaling": 0.0}, "simulation": sim})
     mesh, material, checkpoint, rho_max = _squeezed_elastic_cube(tmp_path, cfg)
     branch = sm._unload(mesh, cfg, material, checkpoint, rho_max, 0.9 * material.density,
                         *sm._solid_wall_box(mesh))
@@ -248,13 +257,18 @@ def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method):
     if method == "continuous":
         assert off_curve > 0.05 or abs(c / c_exact - 1) > 0.05
         return
-    assert off_curve < 2e-3 and squeezed.sum() >= 6
+    allowed = 2e-3 if stairs == "paper" else \
+        cfg.simulation.unloading_hold_tolerance * max(cfg.simulation.unloading_stair_drops)
+    assert off_curve < allowed and squeezed.sum() >= 5
     assert c == pytest.approx(c_exact, rel=0.01)
     assert branch.pressure[-1] <= cfg.simulation.unloading_end_fraction * branch.pressure[0]
-    assert abs(branch.pressure[~squeezed]).max() < 1e-3 * branch.pressure[0]
+    if stairs == "paper":  # its last stair goes past rho_s: the free cube is at P = 0
+        assert abs(branch.pressure[~squeezed]).max() < 1e-3 * branch.pressure[0]
     assert branch.attrs["unsettled_holds"] == 0
     assert branch.energies["plastic"][-1] == 0.0
-    assert branch.energy_balance_error() < 0.01
+    # measured 0.12 % with the paper's stairs; 1.3 % with the defaults', all of it in the one
+    # 35 % stair that releases half the elastic energy within a crossing (the issue's bar: 2 %)
+    assert branch.energy_balance_error() < (0.01 if stairs == "paper" else 0.02)
 
 
 def test_quasi_static_stairs_follow_the_configured_drops(tmp_path):
@@ -305,7 +319,7 @@ def test_a_first_stair_that_drops_too_far_restarts_the_branch_from_there(tmp_pat
     restart, the branch begins at the state after it, its stairs take the configured drops of
     the new top pressure, and every point still lies on P = K ln(rho / rho_s)."""
     cfg = load_config("draft", overrides={"fem": {"mass_scaling": 0.0}, "simulation": {
-        "unloading_stair_drops": [0.05, 0.3]}})
+        **PAPER_STAIRS, "unloading_stair_drops": [0.05, 0.3]}})
     mesh, material, checkpoint, rho_max = _squeezed_elastic_cube(tmp_path, cfg)
     real_programme, calls = sm._stair_programme, {"n": 0}
 
@@ -429,14 +443,15 @@ def test_a_killed_unloading_resumes_between_stairs_to_the_same_branch(tmp_path, 
 
 def test_unloadings_in_worker_processes_equal_the_serial_ones(tmp_path):
     """simulation.unloading_workers runs the branches in one-thread processes; the branches
-    are bit for bit those of the serial run."""
+    are bit for bit those of the serial run, whose kernels run two chunks on two threads (the
+    workers run the same two chunks on one)."""
     from porous_eos.fem.element import box_tet_mesh
 
     mesh = box_tet_mesh(3, 1e-3, jitter=0.2, seed=2)
     runs = {}
     for workers in (1, 2):
         cfg = load_config("draft", overrides={
-            "fem": {"mass_scaling": 0.0}, "material": {"yield_stress": 1e15},
+            "fem": {"mass_scaling": 0.0, "threads": 2}, "material": {"yield_stress": 1e15},
             "simulation": {"rho_max": [2670.0, 2680.0], "target_density": 2680.0,
                            "unloading_workers": workers}})
         runs[workers] = sm.run_protocol(mesh, cfg, tmp_path / str(workers), log=lambda *_: None)

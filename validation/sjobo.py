@@ -90,6 +90,7 @@ class ModelEos:
     porosity: float
     unloading: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
     label: str = "porous-eos"
+    sound_speed_error: np.ndarray | None = None   # m/s, the fit's error estimate of c
 
 
 def _interp_or_nan(x, xp, fp):
@@ -188,7 +189,8 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
         out_dir / "loading.png", legend_size=8, dpi=120))
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    ax.plot(model.rho_max, model.sound_speed, "o-", color="C0", label=f"{model.label} c(ρmax)")
+    ax.errorbar(model.rho_max, model.sound_speed, yerr=model.sound_speed_error, fmt="o-",
+                color="C0", capsize=3, label=f"{model.label} c(ρmax) ± fit error")
     sp = data.sound_speed
     for kind, style in (("measured", dict(marker="s", color="k")),
                         ("extrapolated", dict(marker="^", color="0.4")),
@@ -196,6 +198,8 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
         sel = sp.where(kind)
         ax.plot(sp.density[sel] * to_model, sp.value[sel], ls="none",
                 label=f"SJOBO {kind}", **style)
+    # an undetermined c (error larger than c itself) would otherwise set the axis range
+    ax.set_ylim(0.0, 1.1 * max(np.max(model.sound_speed, initial=0.0), np.max(sp.value)))
     written.append(finish_figure(
         fig, ax, "peak previous density ρmax (kg/m³)",
         "bulk sound speed c (m/s)", "Unloading sound speed (paper Fig. 8)",
@@ -238,6 +242,7 @@ def model_from_eos_file(path) -> ModelEos:
     return ModelEos(
         loading_density=t.loading_density[keep], loading_pressure=t.loading_pressure[keep],
         rho_max=np.asarray(t.sound_speed_rho_max), sound_speed=np.asarray(t.sound_speed_c),
+        sound_speed_error=np.asarray(t.sound_speed_c_error),
         solid_density=float(t.solid_density), initial_density=float(t.initial_density),
         porosity=float(eos.packing.porosity),
         unloading=[(float(b.rho_max), b.density, b.pressure) for b in eos.branches.unloading],

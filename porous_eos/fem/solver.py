@@ -265,10 +265,12 @@ class FemSolver:
         self.added_mass_fraction = float(self.mass.sum()) / self.grain_mass - 1.0
         #: upper bound on the step (s): what another term's stability was sized for
         self.max_time_step = np.inf
-        # one chunk per thread; on small meshes the cost of waking threads (about 0.5 ms a step
-        # on a loaded 2-core machine) exceeds the work, so they run on one thread
+        # one chunk per thread numba may use; on small meshes the cost of waking threads (about
+        # 0.5 ms a step on a loaded 2-core machine) exceeds the work, so they run on one. The
+        # chunks fix the order of the force sums, hence the result to the last bit: a process
+        # capped to fewer threads (numba.set_num_threads) runs the same chunks on them.
         n_chunks = chunks or fem.threads or \
-            (numba.get_num_threads() if len(self.tets) >= PARALLEL_MIN_TETS else 1)
+            (numba.config.NUMBA_NUM_THREADS if len(self.tets) >= PARALLEL_MIN_TETS else 1)
         self.n_chunks = int(n_chunks)
         self.n_threads = max(1, min(self.n_chunks, numba.config.NUMBA_NUM_THREADS))
         self.tet_bounds = el.chunk_bounds(len(self.tets), self.n_chunks)
@@ -370,9 +372,10 @@ class FemSolver:
     # ---- one step ----------------------------------------------------------------------
 
     def step(self):
-        """One time step n -> n+1 (module doc), on ``n_threads`` numba threads."""
+        """One time step n -> n+1 (module doc), on ``n_threads`` numba threads, or fewer where
+        the calling thread is capped (numba.set_num_threads, e.g. a one-thread worker)."""
         previous = numba.get_num_threads()
-        numba.set_num_threads(self.n_threads)
+        numba.set_num_threads(min(self.n_threads, previous))
         try:
             self._step()
         finally:

@@ -1,7 +1,7 @@
 # draft: a first answer in a minute on a laptop. Few grains, a coarse mesh (h = L/12), selective
-# mass scaling (see standard.yaml), 3 unloadings (the paper's family has 8) with coarser stairs
-# after the four fine ones that give c. Measured on 2 cores: 60 s, loading RMS 25.7 %, c +8.8,
-# +7.9, +6.2 % against SJOBO (h = L/16: 124 s, 21.7 %, +10.9, +10.1, +8.7 %).
+# mass scaling (see standard.yaml), 3 unloadings (the paper's family has 8). Measured on 2 cores:
+# 41-46 s, loading RMS 25.7 %, c +8.7, +7.9, +6.3 % against SJOBO (h = L/16: 124 s, 21.7 %,
+# +10.9, +10.1, +8.7 %).
 packing:
   grains: 20
 mesh:
@@ -10,4 +10,3 @@ fem:
   mass_scaling: 0.5
 simulation:
   unloadings: 3
-  unloading_stair_drops: [0.05, 0.05, 0.05, 0.05, 0.3]
