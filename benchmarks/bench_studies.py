@@ -27,7 +27,7 @@ import numpy as np
 
 from porous_eos.config import load_config
 from porous_eos.studies.execute import ExecutionSettings, Task, TaskRunner, machine_cores
-from porous_eos.studies.tasks import one_core_per_task
+from porous_eos.fem.solver import limit_to_one_thread
 
 
 def realization_tasks(cfg, n):
@@ -93,7 +93,7 @@ def main():
 
     import numba
     default_threads = numba.get_num_threads()
-    one_core_per_task()
+    limit_to_one_thread()
     serial_s, serial = timed_run(tasks, ExecutionSettings(workers=1, progress=False))
     print(f"serial (1 numba thread): {serial_s:7.1f} s  ({cpu_share(serial)})   [{load()}]")
 

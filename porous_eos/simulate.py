@@ -46,7 +46,8 @@ from .branches import Branches, EXTERNAL_WORK, History
 from .errors import SimulationError, UserError
 from .fem import element as fem_element
 from .fem.material import Material, von_mises
-from .fem.solver import FemSolver, FemState, History as FemHistory, StopWhen
+from .fem.solver import FemSolver, FemState, History as FemHistory, StopWhen, \
+    limit_to_one_thread
 from .fem.walls import WallProgramme
 from .io import atomic_h5, atomic_path
 
@@ -375,9 +376,9 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     # ---- unloadings -----------------------------------------------------------------------
     # independent runs from their checkpoints: each writes its branch file, one after the
     # other (the kernels' threads share the cores) or in simulation.unloading_workers processes
-    # of one thread each over the serial run's chunks (_one_thread); the branches are the same
-    # either way, bit for bit (tests/test_simulate). Measured on 2 cores: the paper mesh
-    # (406 113 tets) two branches in 22 min in 2 workers against 24-30 min each serial; the
+    # of one thread each over the serial run's chunks (limit_to_one_thread); the branches are
+    # the same either way, bit for bit (tests/test_simulate). Measured on 2 cores: the paper
+    # mesh (406 113 tets) two branches in 22 min in 2 workers against 24-30 min each serial; the
     # standard build 9 min 43 s against 9 min 14 s; the draft (3 branches) 218 s against 125 s.
     todo = [(k, rho_max) for k, rho_max in enumerate(peaks)
             if not (resume and work.file(f"unloading_{k}.h5").exists())]
@@ -406,7 +407,7 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
         # the densest branches cost most (smaller steps, more contact): they go first
         order = sorted(range(len(jobs)), key=lambda i: -todo[i][1])
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                 initializer=_one_thread) as ex:
+                                 initializer=limit_to_one_thread) as ex:
             futures = {ex.submit(_unload_to_file, jobs[i]): todo[i] for i in order}
             for future in as_completed(futures):
                 report(*futures[future], future.result())
@@ -421,13 +422,6 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
                 unloading.append(History.read_group(f["unloading"], str(done)))
     return Branches(loading=loading, unloading=unloading, solid_density=material.density,
                     bulk_modulus=material.bulk_modulus)
-
-
-def _one_thread() -> None:
-    """A worker process's kernels run on one thread, over the chunks the serial run uses (the
-    chunks, not the threads, fix the sums: the branches are the serial run's bit for bit)."""
-    import numba
-    numba.set_num_threads(1)
 
 
 def _no_branch_reason(done: Path) -> str:

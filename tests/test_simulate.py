@@ -226,8 +226,8 @@ def _squeezed_elastic_cube(tmp_path, cfg):
 
 
 # the paper preset's finer stairs and holds (presets/paper.yaml), against the defaults
-PAPER_STAIRS = {"unloading_stair_drops": [0.05, 0.05, 0.05, 0.05, 0.2],
-                "unloading_hold_tolerance": 0.02, "unloading_end_fraction": 0.01}
+PAPER_STAIRS = {key: getattr(load_config("paper").simulation, key) for key in (
+    "unloading_stair_drops", "unloading_hold_tolerance", "unloading_end_fraction")}
 
 
 @pytest.mark.parametrize("method, stairs", [("quasi_static", "paper"),

@@ -67,6 +67,13 @@ ELEMENT_TYPES = ("tet4", "tet4_nodal_pressure")
 PARALLEL_MIN_TETS = 10000
 
 
+def limit_to_one_thread() -> None:
+    """Cap this thread's kernels at one numba thread (a worker process's initializer). A
+    solver keeps the chunks it would use uncapped (FemSolver: the chunks, not the threads, fix
+    the force sums), so a capped run gives the uncapped one's results bit for bit."""
+    numba.set_num_threads(1)
+
+
 class ForceTerm(Protocol):
     """An extra nodal force contribution (e.g. grain-grain contact); see the module doc."""
 

@@ -43,7 +43,7 @@ from typing import Callable, Iterator
 
 from ..errors import ConfigError, UserError
 from .cache import ResultCache, task_key
-from .tasks import KINDS, one_core_per_task, run_task
+from .tasks import KINDS, run_task
 
 #: where results are cached when neither --cache nor studies.cache says otherwise
 DEFAULT_CACHE = Path("~/.cache/porous-eos/studies")
@@ -183,9 +183,10 @@ class _LocalPool:
 
     def _executor(self):
         if self._pool is None:
+            from ..fem.solver import limit_to_one_thread
             self._pool = cf.ProcessPoolExecutor(
                 max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                initializer=one_core_per_task)
+                initializer=limit_to_one_thread)
         return self._pool
 
     def run(self, tasks, function) -> Iterator:

@@ -48,11 +48,6 @@ def _quiet(*_args, **_kwargs) -> None:
     """Workers do not print: the study reports progress and results."""
 
 
-def one_core_per_task() -> None:
-    import numba
-    numba.set_num_threads(1)
-
-
 def _packed_mesh(cfg):
     """(packing, mesh) of ``cfg``: packed and meshed here, or taken from this worker's memo."""
     from ..meshing import mesh_packing
@@ -123,7 +118,8 @@ def run_task(kind: str, config: dict, parallel: bool = False) -> dict:
     if kind not in KINDS:
         raise ValueError(f"task kind {kind!r} is not one of {', '.join(KINDS)}")
     if parallel:
-        one_core_per_task()
+        from ..fem.solver import limit_to_one_thread
+        limit_to_one_thread()
     cfg = build_config(config)
     if parallel:
         cfg = cfg.replace({"mesh": {"processes": 1}})
