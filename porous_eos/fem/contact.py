@@ -69,7 +69,14 @@ tests compare against):
   the face's vertices since the build) away. The nearest face and its ties are exactly those
   of the full scan (ties are within 1e-9, skips need 1e-6). At full closure, where most records
   touch and cannot be skipped, this cut the narrow phase 2x (standard RVE at 2820 kg/m^3:
-  contact 17.8 -> 7.9 ms a step with the exact-distance broad phase, elements 6 ms).
+  contact 17.8 -> 7.9 ms a step with the exact-distance broad phase, elements 6 ms). A record
+  keeps the index of its nearest candidate, and the closest point of the nearest face found:
+  when no other face had to be computed (1.15-1.4 closest points per record in a loaded RVE),
+  no tie is possible and nothing is recomputed (paper RVE at 2676 kg/m^3, loading: narrow
+  phase 11.3 -> 9.0 ns per element-step).
+* **Assembly.** The active records add their forces in fixed ranges of surface nodes, one per
+  thread, each into its own buffer, then the buffers into the force array in range order: the
+  same sums whatever the threads and wherever the last build was.
 * **Statistics.** Contacting nodes: distinct surface nodes in contact with at least one body.
   Body pairs: distinct unordered (A, B) with a contact in either pass. Contact area: the sum
   over contacting nodes of their tributary area (a third of each adjacent surface triangle),
@@ -81,6 +88,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -340,38 +348,45 @@ def fill_runs(cand_start, cand_tri, tri_body, node_run_start):
     return run_start, run_snode
 
 
-@njit(cache=True, error_model="numpy")
-def surface_travel(x, x_ref, x_last, snodes, moved):
+@njit(cache=True, parallel=True, error_model="numpy")
+def surface_travel(x, x_ref, x_last, snodes, moved, n_chunks):
     """(largest squared displacement of a surface node since the reference positions, largest
     displacement since x_last); x_last is updated to x and moved[s] set to each surface node's
-    displacement since the reference positions. Serial: it is memory-bound and short,
-    cheaper than waking threads (PERFORMANCE.md: a parallel region costs far more than this
-    loop when the machine is shared)."""
-    m_ref = 0.0
-    m_last = 0.0
-    for s in range(snodes.shape[0]):
-        node = snodes[s]
-        dx = x[node, 0] - x_ref[s, 0]
-        dy = x[node, 1] - x_ref[s, 1]
-        dz = x[node, 2] - x_ref[s, 2]
-        d2 = dx * dx + dy * dy + dz * dz
-        moved[s] = math.sqrt(d2)
-        m_ref = max(m_ref, d2)
-        dx = x[node, 0] - x_last[s, 0]
-        dy = x[node, 1] - x_last[s, 1]
-        dz = x[node, 2] - x_last[s, 2]
-        m_last = max(m_last, dx * dx + dy * dy + dz * dz)
-        x_last[s, 0] = x[node, 0]
-        x_last[s, 1] = x[node, 1]
-        x_last[s, 2] = x[node, 2]
-    return m_ref, math.sqrt(m_last)
+    displacement since the reference positions. In ``n_chunks`` contiguous pieces on the
+    threads (maxima are exact whatever the split): run serially it was a tenth of the contact's
+    cost near full closure."""
+    n = snodes.shape[0]
+    per = -(-n // n_chunks)
+    m_ref = np.zeros(n_chunks)
+    m_last = np.zeros(n_chunks)
+    for ch in prange(n_chunks):
+        top_ref = 0.0
+        top_last = 0.0
+        for s in range(ch * per, min(n, (ch + 1) * per)):
+            node = snodes[s]
+            dx = x[node, 0] - x_ref[s, 0]
+            dy = x[node, 1] - x_ref[s, 1]
+            dz = x[node, 2] - x_ref[s, 2]
+            d2 = dx * dx + dy * dy + dz * dz
+            moved[s] = math.sqrt(d2)
+            top_ref = max(top_ref, d2)
+            dx = x[node, 0] - x_last[s, 0]
+            dy = x[node, 1] - x_last[s, 1]
+            dz = x[node, 2] - x_last[s, 2]
+            top_last = max(top_last, dx * dx + dy * dy + dz * dz)
+            x_last[s, 0] = x[node, 0]
+            x_last[s, 1] = x[node, 1]
+            x_last[s, 2] = x[node, 2]
+        m_ref[ch] = top_ref
+        m_last[ch] = top_last
+    return m_ref.max(), math.sqrt(m_last.max())
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy")
 def triangle_moves(tri_snode, moved, tri_moved):
     """The largest displacement of each triangle's vertices since the build (m), from the
     surface nodes' (tri_snode: the triangles' vertices as surface-node indices)."""
-    for t in range(tri_snode.shape[0]):
+    for t in prange(tri_snode.shape[0]):
         tri_moved[t] = max(moved[tri_snode[t, 0]], max(moved[tri_snode[t, 1]],
                                                         moved[tri_snode[t, 2]]))
 
@@ -461,7 +476,7 @@ def _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc):
 @njit(cache=True, parallel=True, error_model="numpy")
 def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k_node,
                  node_inv_mass, body_inv_mass_max, cap_coeff, reach2, friction, friction_velocity,
-                 run_active, run_tri, run_w, run_f, run_k, run_energy, run_power,
+                 run_active, run_tri, run_cand, run_w, run_f, run_k, run_energy, run_power,
                  travel, run_clear_until, cand_dist, moved, tri_moved, cand_d2):
     """One contact record per run (surface node x other body): whether it is active, the face,
     the weights, the force on the node, the energy and the friction power. Parallel over runs,
@@ -471,9 +486,10 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
     surface-node displacement so far (m); run_clear_until: the S up to which each record is
     known to stay out of contact (module docstring, coherence skip; -inf = evaluate).
     cand_dist: each candidate's distance at the build (m); moved, tri_moved: each surface
-    node's and each triangle's largest vertex displacement since the build (m); run_tri: on
-    entry the face nearest at the record's last evaluation (-1: none), on exit the nearest
-    now; cand_d2: scratch, one per candidate."""
+    node's and each triangle's largest vertex displacement since the build (m); run_cand: on
+    entry the candidate (index into cand_tri) nearest at the record's last evaluation (-1:
+    none), on exit the nearest now, and run_tri its face; cand_d2: scratch, one per
+    candidate."""
     tie_hi = 1.0 + TIE_TOLERANCE
     # a skipped face must be provably farther than the ties: a margin over round-off
     prune_hi = 1.0 + 1e3 * TIE_TOLERANCE
@@ -487,48 +503,68 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
         c0, c1 = run_start[r], run_start[r + 1]
         # Pass 1, the nearest distance. Seeded with the face that was nearest last time, the
         # others are skipped when they cannot be as near: a face at distance d from the node at
-        # the build is now at least d - (the node's move + its vertices' largest move) away.
+        # the build is now at least d - (the node's move + its vertices' largest move) away,
+        # and a skipped face is farther than any tie. The nearest face's closest point is kept:
+        # when it is the only one computed (most records), pass 2 recomputes nothing.
         best_d2 = np.inf
-        last = run_tri[r]
+        best_c = -1
+        n_computed = 0
+        bwa = bwb = bwc = 0.0
+        bqx = bqy = bqz = 0.0
+        last_c = run_cand[r]
+        if last_c >= 0:
+            bwa, bwb, bwc, bqx, bqy, bqz = _closest_point(x, tris, cand_tri[last_c], px, py, pz)
+            best_d2 = (bqx - px) ** 2 + (bqy - py) ** 2 + (bqz - pz) ** 2
+            cand_d2[last_c] = best_d2
+            best_c = last_c
+            n_computed = 1
         for c in range(c0, c1):
-            cand_d2[c] = np.inf
-            if cand_tri[c] == last:
-                cand_d2[c] = _distance2(x, tris, last, px, py, pz)
-                best_d2 = cand_d2[c]
-        for c in range(c0, c1):
-            t = cand_tri[c]
-            if t == last:
+            if c == last_c:
                 continue
+            t = cand_tri[c]
             bound = cand_dist[c] - moved_p - tri_moved[t]
             if bound > 0.0 and bound * bound > best_d2 * prune_hi:
+                cand_d2[c] = np.inf
                 continue
-            cand_d2[c] = _distance2(x, tris, t, px, py, pz)
-            best_d2 = min(best_d2, cand_d2[c])
+            wa, wb, wc, qx, qy, qz = _closest_point(x, tris, t, px, py, pz)
+            d2 = (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
+            cand_d2[c] = d2
+            n_computed += 1
+            if d2 < best_d2:
+                best_d2 = d2
+                best_c = c
+                bwa, bwb, bwc, bqx, bqy, bqz = wa, wb, wc, qx, qy, qz
         # Pass 2, the faces tied with the nearest (a closest point on a shared edge or vertex)
         # in triangle order: the pseudo-normal sums their shares, the force goes to the face p
         # lies most squarely behind, then the lowest index (the reference's rule).
         limit = best_d2 * tie_hi
-        best_align = -np.inf
-        best_t = -1
-        bwa = bwb = bwc = 0.0
-        bqx = bqy = bqz = 0.0
         psx = psy = psz = 0.0
-        for c in range(c0, c1):
-            if not cand_d2[c] <= limit:
-                continue
-            t = cand_tri[c]
-            ia, ib, ic = tris[t, 0], tris[t, 1], tris[t, 2]
-            wa, wb, wc, qx, qy, qz = _closest_point(x, tris, t, px, py, pz)
-            align = _alignment(x, ia, ib, ic, qx - px, qy - py, qz - pz)
-            nx, ny, nz, weight = _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc)
-            psx += weight * nx
-            psy += weight * ny
-            psz += weight * nz
-            if align > best_align:
-                best_align = align
-                best_t = t
-                bwa, bwb, bwc = wa, wb, wc
-                bqx, bqy, bqz = qx, qy, qz
+        if n_computed == 1:
+            t = cand_tri[best_c]
+            nx, ny, nz, weight = _pseudo_normal_part(x, tris[t, 0], tris[t, 1], tris[t, 2],
+                                                     bwa, bwb, bwc)
+            psx, psy, psz = weight * nx, weight * ny, weight * nz
+        else:
+            best_align = -np.inf
+            best_c = -1
+            for c in range(c0, c1):
+                if not cand_d2[c] <= limit:
+                    continue
+                t = cand_tri[c]
+                ia, ib, ic = tris[t, 0], tris[t, 1], tris[t, 2]
+                wa, wb, wc, qx, qy, qz = _closest_point(x, tris, t, px, py, pz)
+                align = _alignment(x, ia, ib, ic, qx - px, qy - py, qz - pz)
+                nx, ny, nz, weight = _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc)
+                psx += weight * nx
+                psy += weight * ny
+                psz += weight * nz
+                if align > best_align:
+                    best_align = align
+                    best_c = c
+                    bwa, bwb, bwc = wa, wb, wc
+                    bqx, bqy, bqz = qx, qy, qz
+        best_t = cand_tri[best_c] if best_c >= 0 else -1
+        run_cand[r] = best_c
         run_tri[r] = best_t
         run_active[r] = 0
         run_energy[r] = 0.0
@@ -573,28 +609,57 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
         run_f[r, 0], run_f[r, 1], run_f[r, 2] = fx, fy, fz
 
 
-@njit(cache=True, error_model="numpy")
-def scatter_forces(force, tris, snodes, run_snode, run_active, run_tri, run_w, run_f,
-                   run_energy, run_power):
-    """Add the active records into force (serial: face nodes are shared between runs; the
-    active records are few). Returns (energy, friction power, number of active records)."""
+@njit(cache=True, parallel=True, error_model="numpy")
+def scatter_forces(force, snodes, tri_snode, run_snode, run_active, run_tri, run_w, run_f,
+                   run_energy, run_power, buf, run_bounds):
+    """Add the active records into force. Face nodes are shared between records, so each
+    piece of the records, run_bounds[c] to run_bounds[c + 1], adds into its own buffer buf[c]
+    (surface-node index, zero on entry and on exit), and a second loop adds the buffers into
+    force in piece order: race-free, and the same sums whatever the threads. The pieces are
+    fixed ranges of surface nodes (GrainContact.rebuild), not of records, so that the sums do
+    not depend on which records a build made (a resumed run rebuilds elsewhere). Returns
+    (energy, friction power, number of active records)."""
+    n_chunks = buf.shape[0]
+    sums = np.zeros((n_chunks, 3))
+    for ch in prange(n_chunks):
+        b = buf[ch]
+        energy = 0.0
+        power = 0.0
+        n_active = 0
+        for r in range(run_bounds[ch], run_bounds[ch + 1]):
+            if run_active[r] == 0:
+                continue
+            s = run_snode[r]
+            t = run_tri[r]
+            sa, sb, sc = tri_snode[t, 0], tri_snode[t, 1], tri_snode[t, 2]
+            wa, wb, wc = run_w[r, 0], run_w[r, 1], run_w[r, 2]
+            for d in range(3):
+                f = run_f[r, d]
+                b[s, d] += f
+                b[sa, d] -= wa * f
+                b[sb, d] -= wb * f
+                b[sc, d] -= wc * f
+            energy += run_energy[r]
+            power += run_power[r]
+            n_active += 1
+        sums[ch, 0] = energy
+        sums[ch, 1] = power
+        sums[ch, 2] = n_active
+    for s in prange(snodes.shape[0]):
+        node = snodes[s]
+        for d in range(3):
+            total = 0.0
+            for ch in range(n_chunks):
+                total += buf[ch, s, d]
+                buf[ch, s, d] = 0.0
+            force[node, d] += total
     energy = 0.0
     power = 0.0
     n_active = 0
-    for r in range(run_snode.shape[0]):
-        if run_active[r] == 0:
-            continue
-        node = snodes[run_snode[r]]
-        t = run_tri[r]
-        for d in range(3):
-            f = run_f[r, d]
-            force[node, d] += f
-            force[tris[t, 0], d] -= run_w[r, 0] * f
-            force[tris[t, 1], d] -= run_w[r, 1] * f
-            force[tris[t, 2], d] -= run_w[r, 2] * f
-        energy += run_energy[r]
-        power += run_power[r]
-        n_active += 1
+    for ch in range(n_chunks):
+        energy += sums[ch, 0]
+        power += sums[ch, 1]
+        n_active += int(sums[ch, 2])
     return energy, power, n_active
 
 
@@ -727,6 +792,10 @@ class GrainContact:
         #: every step (the reference the tests compare the skip against)
         self.coherence_skip = True
         self.travel = 0.0
+        #: pieces of the parallel per-step loops: the solver's default, numba's configured
+        #: thread count (a thread-capped worker keeps it, and so its results)
+        self._chunks = max(1, int(numba.config.NUMBA_NUM_THREADS))
+        self._force_buf = np.zeros((self._chunks, len(self.snodes), 3))
 
     @classmethod
     def from_mesh(cls, mesh, node_mass, bulk_modulus, config, *, dt_solid=None, nodes=None):
@@ -786,6 +855,10 @@ class GrainContact:
         n_runs = len(self.run_snode)
         self.run_active = np.zeros(n_runs, dtype=np.uint8)
         self.run_tri = np.full(n_runs, -1, dtype=np.int64)
+        self.run_cand = np.full(n_runs, -1, dtype=np.int64)
+        # the scatter's pieces: fixed ranges of surface nodes (runs are in surface-node order)
+        snode_bounds = np.linspace(0, len(self.snodes), self._chunks + 1).astype(np.int64)
+        self._run_bounds = np.searchsorted(self.run_snode, snode_bounds)
         self.run_w = np.zeros((n_runs, 3))
         self.run_f = np.zeros((n_runs, 3))
         self.run_k = np.zeros(n_runs)
@@ -815,7 +888,7 @@ class GrainContact:
             self.rebuild(x)
         else:
             moved2, step = surface_travel(x, self._x_build, self._x_last, self.snodes,
-                                          self.snode_moved)
+                                          self.snode_moved, self._chunks)
             if moved2 > (0.5 * self.margin) ** 2:
                 self.rebuild(x)
             else:
@@ -827,12 +900,14 @@ class GrainContact:
                      self.cand_tri, self.k_node, self.node_inv_mass, self.body_inv_mass_max,
                      self._cap_coeff,
                      self.reach ** 2, self.friction, self.friction_velocity, self.run_active,
-                     self.run_tri, self.run_w, self.run_f, self.run_k, self.run_energy,
+                     self.run_tri, self.run_cand, self.run_w, self.run_f, self.run_k,
+                     self.run_energy,
                      self.run_power, self.travel, self.run_clear_until, self.cand_dist,
                      self.snode_moved, self.tri_moved, self.cand_d2)
         energy, power, self.records = scatter_forces(
-            force, self.tris, self.snodes, self.run_snode, self.run_active, self.run_tri,
-            self.run_w, self.run_f, self.run_energy, self.run_power)
+            force, self.snodes, self._tri_snode, self.run_snode, self.run_active, self.run_tri,
+            self.run_w, self.run_f, self.run_energy, self.run_power, self._force_buf,
+            self._run_bounds)
         self.energy = energy
         self.friction_power = power
         self.friction_work += power * dt
