@@ -296,7 +296,8 @@ class _Progress:
     def update(self, solver: FemSolver, start: float, steps_per_s: float):
         if self.bar is None:
             return
-        self.bar.n = round(solver.density() - start, 1)
+        # the last step overshoots the target a little: tqdm warns beyond its total
+        self.bar.n = min(round(solver.density() - start, 1), self.bar.total)
         self.bar.set_postfix_str(f"ρ {solver.density():.1f} kg/m^3, P "
                                  f"{solver.pressure() / 1e6:.2f} MPa, {steps_per_s:.0f} steps/s",
                                  refresh=False)

@@ -459,3 +459,20 @@ def test_unloadings_in_worker_processes_equal_the_serial_ones(tmp_path):
     for a, b in zip(runs[1].unloading, runs[2].unloading):
         np.testing.assert_array_equal(a.pressure, b.pressure)
         np.testing.assert_array_equal(a.density, b.density)
+
+
+def test_progress_bar_stays_within_its_total_when_the_last_step_overshoots(recwarn):
+    """The loading's last step passes the target density a little; the bar ends at its total
+    (tqdm warns, and shows a negative time left, beyond it)."""
+    class Overshoot:
+        def density(self):
+            return 1010.07
+
+        def pressure(self):
+            return 2.0e6
+
+    bar = sm._Progress.open(True, total=10.0, desc="loading")
+    bar.update(Overshoot(), start=1000.0, steps_per_s=100.0)
+    assert bar.bar.n == bar.bar.total == 10.0
+    bar.close()
+    assert not [w for w in recwarn if "clamping" in str(w.message)]
