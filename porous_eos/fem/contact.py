@@ -74,9 +74,10 @@ tests compare against):
   when no other face had to be computed (1.15-1.4 closest points per record in a loaded RVE),
   no tie is possible and nothing is recomputed (paper RVE at 2676 kg/m^3, loading: narrow
   phase 11.3 -> 9.0 ns per element-step).
-* **Assembly.** The active records add their forces in fixed ranges of surface nodes, one per
-  thread, each into its own buffer, then the buffers into the force array in range order: the
-  same sums whatever the threads and wherever the last build was.
+* **Assembly.** The active records add their forces serially in record order
+  (:func:`scatter_forces`): the same sums whatever the threads and wherever the last build
+  was. Split over two threads with per-thread buffers it ran no faster (paper RVE, 2 000 to
+  44 000 active records: 0.12-1.2 ms either way; the scatter waits on memory).
 * **Statistics.** Contacting nodes: distinct surface nodes in contact with at least one body.
   Body pairs: distinct unordered (A, B) with a contact in either pass. Contact area: the sum
   over contacting nodes of their tributary area (a third of each adjacent surface triangle),
@@ -609,57 +610,28 @@ def narrow_phase(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k
         run_f[r, 0], run_f[r, 1], run_f[r, 2] = fx, fy, fz
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def scatter_forces(force, snodes, tri_snode, run_snode, run_active, run_tri, run_w, run_f,
-                   run_energy, run_power, buf, run_bounds):
-    """Add the active records into force. Face nodes are shared between records, so each
-    piece of the records, run_bounds[c] to run_bounds[c + 1], adds into its own buffer buf[c]
-    (surface-node index, zero on entry and on exit), and a second loop adds the buffers into
-    force in piece order: race-free, and the same sums whatever the threads. The pieces are
-    fixed ranges of surface nodes (GrainContact.rebuild), not of records, so that the sums do
-    not depend on which records a build made (a resumed run rebuilds elsewhere). Returns
-    (energy, friction power, number of active records)."""
-    n_chunks = buf.shape[0]
-    sums = np.zeros((n_chunks, 3))
-    for ch in prange(n_chunks):
-        b = buf[ch]
-        energy = 0.0
-        power = 0.0
-        n_active = 0
-        for r in range(run_bounds[ch], run_bounds[ch + 1]):
-            if run_active[r] == 0:
-                continue
-            s = run_snode[r]
-            t = run_tri[r]
-            sa, sb, sc = tri_snode[t, 0], tri_snode[t, 1], tri_snode[t, 2]
-            wa, wb, wc = run_w[r, 0], run_w[r, 1], run_w[r, 2]
-            for d in range(3):
-                f = run_f[r, d]
-                b[s, d] += f
-                b[sa, d] -= wa * f
-                b[sb, d] -= wb * f
-                b[sc, d] -= wc * f
-            energy += run_energy[r]
-            power += run_power[r]
-            n_active += 1
-        sums[ch, 0] = energy
-        sums[ch, 1] = power
-        sums[ch, 2] = n_active
-    for s in prange(snodes.shape[0]):
-        node = snodes[s]
-        for d in range(3):
-            total = 0.0
-            for ch in range(n_chunks):
-                total += buf[ch, s, d]
-                buf[ch, s, d] = 0.0
-            force[node, d] += total
+@njit(cache=True, error_model="numpy")
+def scatter_forces(force, tris, snodes, run_snode, run_active, run_tri, run_w, run_f,
+                   run_energy, run_power):
+    """Add the active records into force (serial: face nodes are shared between runs; the
+    active records are few). Returns (energy, friction power, number of active records)."""
     energy = 0.0
     power = 0.0
     n_active = 0
-    for ch in range(n_chunks):
-        energy += sums[ch, 0]
-        power += sums[ch, 1]
-        n_active += int(sums[ch, 2])
+    for r in range(run_snode.shape[0]):
+        if run_active[r] == 0:
+            continue
+        node = snodes[run_snode[r]]
+        t = run_tri[r]
+        for d in range(3):
+            f = run_f[r, d]
+            force[node, d] += f
+            force[tris[t, 0], d] -= run_w[r, 0] * f
+            force[tris[t, 1], d] -= run_w[r, 1] * f
+            force[tris[t, 2], d] -= run_w[r, 2] * f
+        energy += run_energy[r]
+        power += run_power[r]
+        n_active += 1
     return energy, power, n_active
 
 
@@ -792,10 +764,9 @@ class GrainContact:
         #: every step (the reference the tests compare the skip against)
         self.coherence_skip = True
         self.travel = 0.0
-        #: pieces of the parallel per-step loops: the solver's default, numba's configured
-        #: thread count (a thread-capped worker keeps it, and so its results)
+        #: pieces of the per-step surface-travel loop, one per configured numba thread (its
+        #: maxima are exact whatever the split)
         self._chunks = max(1, int(numba.config.NUMBA_NUM_THREADS))
-        self._force_buf = np.zeros((self._chunks, len(self.snodes), 3))
 
     @classmethod
     def from_mesh(cls, mesh, node_mass, bulk_modulus, config, *, dt_solid=None, nodes=None):
@@ -856,9 +827,6 @@ class GrainContact:
         self.run_active = np.zeros(n_runs, dtype=np.uint8)
         self.run_tri = np.full(n_runs, -1, dtype=np.int64)
         self.run_cand = np.full(n_runs, -1, dtype=np.int64)
-        # the scatter's pieces: fixed ranges of surface nodes (runs are in surface-node order)
-        snode_bounds = np.linspace(0, len(self.snodes), self._chunks + 1).astype(np.int64)
-        self._run_bounds = np.searchsorted(self.run_snode, snode_bounds)
         self.run_w = np.zeros((n_runs, 3))
         self.run_f = np.zeros((n_runs, 3))
         self.run_k = np.zeros(n_runs)
@@ -905,9 +873,8 @@ class GrainContact:
                      self.run_power, self.travel, self.run_clear_until, self.cand_dist,
                      self.snode_moved, self.tri_moved, self.cand_d2)
         energy, power, self.records = scatter_forces(
-            force, self.snodes, self._tri_snode, self.run_snode, self.run_active, self.run_tri,
-            self.run_w, self.run_f, self.run_energy, self.run_power, self._force_buf,
-            self._run_bounds)
+            force, self.tris, self.snodes, self.run_snode, self.run_active, self.run_tri,
+            self.run_w, self.run_f, self.run_energy, self.run_power)
         self.energy = energy
         self.friction_power = power
         self.friction_work += power * dt
