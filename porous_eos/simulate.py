@@ -378,9 +378,10 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
     # independent runs from their checkpoints: each writes its branch file, one after the
     # other (the kernels' threads share the cores) or in simulation.unloading_workers processes
     # of one thread each over the serial run's chunks (limit_to_one_thread); the branches are
-    # the same either way, bit for bit (tests/test_simulate). Measured on 2 cores: the paper
-    # mesh (406 113 tets) two branches in 22 min in 2 workers against 24-30 min each serial; the
-    # standard build 9 min 43 s against 9 min 14 s; the draft (3 branches) 218 s against 125 s.
+    # the same either way, bit for bit (tests/test_simulate). Measured on 2 cores: on the paper
+    # mesh (406 113 tets) two one-thread workers step 7 % more in all than one run on two
+    # threads (a damped hold at 2390 kg/m^3: 44-45 against 24 ms a step); the standard build
+    # 9 min 43 s against 9 min 14 s; the draft (3 branches) 218 s against 125 s.
     todo = [(k, rho_max) for k, rho_max in enumerate(peaks)
             if not (resume and work.file(f"unloading_{k}.h5").exists())]
     for k, rho_max in enumerate(peaks):

@@ -19,8 +19,8 @@ simulation:
   unloading_stair_crossings: 1.0     # a stair's wall pulse lasts one crossing
   unloading_max_stairs: 40
   unloading_workers: 1               # branches one after the other; N: N one-thread processes
-                                     #   (2 cores: pays on the paper mesh, 2 branches in 22 min
-                                     #   against 24-30 min each; standard 9:43 against 9:14)
+                                     #   (2 cores, paper mesh: +7 % steps/s in all; standard
+                                     #   9:43 against 9:14; pays where cores outnumber threads)
   unloading_rate_factor: 0.5 # continuous method: unload at half the loading rate
   unloading_end_pressure: 0.0
   unloading_dwell: 0.0           # continuous method: wave crossings the walls hold at rho_max
