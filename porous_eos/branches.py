@@ -26,6 +26,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import h5py
 import numpy as np
 
 from .errors import FileFormatError, SimulationError
@@ -157,6 +158,8 @@ class Branches:
     solid_density: float
     bulk_modulus: float
     attrs: dict = field(default_factory=dict)
+    #: TriaxialTest per tested rho_max (simulation.strength), ascending; empty without them
+    triaxial: list = field(default_factory=list)
 
     def __post_init__(self):
         self.solid_density = float(self.solid_density)
@@ -170,6 +173,7 @@ class Branches:
             if h.rho_max is None:
                 raise SimulationError(f"branches.unloading[{k}]: has no rho_max")
         self.unloading = sorted(self.unloading, key=lambda h: h.rho_max)
+        self.triaxial = sorted(self.triaxial, key=lambda t: t.density)
 
     @property
     def rho_max(self) -> np.ndarray:
@@ -193,6 +197,11 @@ class Branches:
         ug.attrs["count"] = len(self.unloading)
         for k, h in enumerate(self.unloading):
             h.write_group(ug.require_group(str(k)))
+        if self.triaxial:
+            tg = root.require_group("triaxial")
+            tg.attrs["count"] = len(self.triaxial)
+            for k, test in enumerate(self.triaxial):
+                test.write_group(tg.require_group(str(k)))
 
     @classmethod
     def read_groups(cls, root, origin: str = "file") -> "Branches":
@@ -216,6 +225,7 @@ class Branches:
                 solid_density=float(lg.attrs["solid_density"]),
                 bulk_modulus=float(lg.attrs["bulk_modulus"]),
                 attrs=json.loads(lg.attrs.get("branches_attrs", "{}")),
+                triaxial=_read_triaxial(root, origin),
             )
         except SimulationError as exc:
             raise FileFormatError(f"{origin}: {exc}") from None
@@ -233,6 +243,93 @@ class Branches:
     def load(cls, path: str | Path) -> "Branches":
         with open_h5(path) as f, reading(path, "branches file"):
             return cls.read_groups(f, str(path))
+
+
+#: the stress path of a triaxial test: its datasets and their units
+TRIAXIAL_PATH_UNITS = {"time": "s", "axial_strain": "1", "lateral_strain": "1",
+                       "stress": "Pa", "density": "kg/m^3"}
+
+
+@dataclass
+class TriaxialTest:
+    """One triaxial shear test of the RVE (porous_eos/simulate/triaxial.py), SI units.
+
+    ``path`` the stress path, one row per servo update: ``stress`` (n, 3) σx, σy, σz
+    (positive in compression), ``lateral_strain`` (n, 2) εx, εy, ``axial_strain``, ``time``,
+    ``density``; ``probe`` the elastic probe (M, lam, G, G_error, K in Pa; axial_strain, closure,
+    anisotropy);
+    ``failure`` the path row of the failure state, ``peaked`` whether q peaked before the
+    axial strain limit."""
+
+    rho_max: float
+    density: float                 # settled, before the probe
+    settled_stress: np.ndarray     # (3,) Pa
+    confinement: float             # σ3, Pa
+    probe: dict
+    path: dict
+    failure: int
+    peaked: bool
+    attrs: dict = field(default_factory=dict)
+
+    @property
+    def mean_stress(self) -> np.ndarray:
+        return self.path["stress"].mean(axis=1)
+
+    @property
+    def deviator(self) -> np.ndarray:
+        """q = σz − (σx + σy)/2 along the path (Pa)."""
+        s = self.path["stress"]
+        return s[:, 2] - 0.5 * (s[:, 0] + s[:, 1])
+
+    @property
+    def failure_pressure(self) -> float:
+        return float(self.mean_stress[self.failure])
+
+    @property
+    def failure_deviator(self) -> float:
+        return float(self.deviator[self.failure])
+
+    @property
+    def shear_modulus(self) -> float:
+        return float(self.probe["G"])
+
+    def write_group(self, g: h5py.Group) -> None:
+        g.attrs.update(rho_max=self.rho_max, density=self.density, confinement=self.confinement,
+                       failure=self.failure, peaked=self.peaked,
+                       rho_max_units="kg/m^3", density_units="kg/m^3", confinement_units="Pa")
+        write_dataset(g, "settled_stress", self.settled_stress, "Pa")
+        probe = g.create_group("probe")
+        for name, value in self.probe.items():
+            write_dataset(probe, name, value, "1" if name in ("axial_strain", "closure",
+                                                              "anisotropy") else "Pa")
+        path = g.create_group("path")
+        for name, value in self.path.items():
+            write_dataset(path, name, value, TRIAXIAL_PATH_UNITS[name])
+        g.attrs["run"] = json.dumps(self.attrs)
+
+    @classmethod
+    def read_group(cls, g: h5py.Group) -> "TriaxialTest":
+        return cls(rho_max=float(g.attrs["rho_max"]), density=float(g.attrs["density"]),
+                   settled_stress=g["settled_stress"][()], confinement=float(
+                       g.attrs["confinement"]),
+                   probe={k: float(d[()]) for k, d in g["probe"].items()},
+                   path={k: d[()] for k, d in g["path"].items()},
+                   failure=int(g.attrs["failure"]), peaked=bool(g.attrs["peaked"]),
+                   attrs=json.loads(g.attrs["run"]))
+
+
+
+def _read_triaxial(root, origin: str) -> list:
+    """The ``/triaxial/<k>`` tests (optional: none in a file built without them)."""
+    if "triaxial" not in root:
+        return []
+    tg = root["triaxial"]
+    count = int(tg.attrs.get("count", len(tg)))
+    missing = [str(k) for k in range(count) if str(k) not in tg]
+    if missing:
+        raise FileFormatError(f"{origin}: /triaxial has no group {missing[0]!r} (expected "
+                              f"{count} tests)")
+    return [TriaxialTest.read_group(tg[str(k)]) for k in range(count)]
 
 
 def synthetic_branches(*, rho0: float = 1650.0, rho_end: float = 2800.0, a: float = 0.1,

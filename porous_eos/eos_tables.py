@@ -17,6 +17,7 @@ import numpy as np
 from .errors import FileFormatError, UserError
 from .io import require_group, write_dataset
 from .quantity import Quantity, read_quantities, write_quantities
+from .strength import StrengthTable
 
 
 class FitError(UserError):
@@ -175,6 +176,9 @@ class EosTables(EosCurves):
     spread: dict = field(default_factory=dict)
     #: (rho_max kg/m^3, reason) of each unloading branch that gave no sound speed (not stored)
     sound_speed_skipped: list = field(default_factory=list)
+    #: the granular strength Y(P) and G(rho) from the RVE's triaxial tests
+    #: (porous_eos.strength.StrengthTable), None without them (build --strength)
+    strength: object = None
 
     @property
     def solid_sound_speed(self) -> float:
@@ -208,6 +212,8 @@ class EosTables(EosCurves):
         lg.attrs["solid_sound_speed"] = self.solid_sound_speed
         lg.attrs["solid_sound_speed_units"] = "m/s"
         self._write_spread(root)
+        if self.strength is not None:
+            self.strength.write_groups(root)
         write_quantities(root.create_group("quality"), self.quality)
 
     def _write_spread(self, root) -> None:
@@ -242,7 +248,8 @@ class EosTables(EosCurves):
                 raise FileFormatError(f"{origin}: /table/loading has no {attr!r} attribute")
             values[attr] = float(lg.attrs[attr])
         quality = read_quantities(root["quality"]) if "quality" in root else {}
-        return cls(**values, quality=quality, spread=_read_spread(root, origin))
+        return cls(**values, quality=quality, spread=_read_spread(root, origin),
+                   strength=StrengthTable.read_groups(root, origin))
 
 
 def _read_spread(root, origin) -> dict:

@@ -4,6 +4,8 @@ m/s, µs and kJ (conversions happen only here, at the edge).
 - ``loading_unloading.png``: the loading curve with the family of unloading curves (paper Fig. 7)
 - ``sound_speed.png``: c against rho_max (paper Fig. 8)
 - ``energy_balance.png``: the energies of the loading run against time, and the balance error
+- ``strength.png`` (a file built with ``--strength``): the triaxial tests' stress paths and the
+  envelope Y(P); the shear modulus G(ρ) by both methods, beside the exporters' assumptions
 """
 
 from __future__ import annotations
@@ -114,13 +116,66 @@ def plot_energy_balance(eos, path) -> Path:
     return save_png(fig, path)
 
 
+def plot_strength(eos, path) -> Path:
+    """Y(P): each triaxial test's stress path (p, q), its failure state and the envelope, with
+    the cone the exporters assume without tests; G(ρ): (M − λ)/2 with its error, 3 (M − K)/4,
+    and the assumed G (Poisson's ratio on ρ c²)."""
+    from .exporters._strength import (FRICTION_ANGLE_DEG, POISSON_RATIO,
+                                      assumed_shear_modulus, von_mises_yield_slope)
+    t, tests = eos.tables, eos.branches.triaxial
+    st = t.strength
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5))
+    colors = plt.cm.viridis(np.linspace(0.1, 0.9, max(len(tests), 1)))
+    for test, col in zip(tests, colors):
+        ax.plot(test.mean_stress / MPA, test.deviator / MPA, "-", color=col, lw=1,
+                label=f"test at {test.density:.0f} kg/m$^3$, σ$_3$ {test.confinement / MPA:.3g} "
+                      "MPa")
+        ax.plot(test.failure_pressure / MPA, test.failure_deviator / MPA,
+                "o" if test.peaked else "s", color=col, mfc="none" if not test.peaked else col)
+    secant = ", ".join(f"{a:.0f}°" for a in st.test_friction_angle)
+    ax.plot(st.pressure / MPA, st.yield_stress / MPA, "-", color="k", lw=1.5,
+            label=f"Y(P) envelope; secant friction angles {secant}, one cone "
+                  f"{st.friction_angle_deg:.1f}°")
+    p_top = float(st.pressure.max()) * 1.1
+    ax.plot([0, p_top / MPA], [0, von_mises_yield_slope() * p_top / MPA], ":", color="0.5",
+            label=f"assumed without tests: {FRICTION_ANGLE_DEG:g}° cone")
+    ax.set_xlim(0, p_top / MPA)
+    ax.set_ylim(0, 1.15 * max(float(st.yield_stress.max()),
+                              max(float(np.max(x.deviator)) for x in tests)) / MPA)
+    ax.set_xlabel("mean stress p (MPa)")
+    ax.set_ylabel("deviator q = σ$_1$ − σ$_3$ (MPa)")
+    ax.set_title("Triaxial tests: ● peak, □ at the axial strain limit")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    bx.errorbar(st.shear_density, st.shear_modulus / 1e9, yerr=st.shear_modulus_error / 1e9,
+                fmt="o", capsize=3, color="C0", label="G = (M − λ)/2, elastic cycles")
+    bx.plot(st.shear_density, st.shear_modulus_from_m_k / 1e9, "s", mfc="none", color="C1",
+            label="G = 3 (M − K)/4, K of the isotropic unloading")
+    rho = np.asarray(t.c_curve_density)
+    bx.plot(rho, assumed_shear_modulus(rho * np.asarray(t.c_curve_c) ** 2) / 1e9, ":",
+            color="0.5", label=f"assumed without tests: ν = {POISSON_RATIO:g} on ρc²")
+    bx.set_xlim(t.initial_density - 20, t.last_simulated_density + 40)
+    bx.set_ylim(0, 1.2 * max(float(np.max(st.shear_modulus + st.shear_modulus_error)),
+                             float(np.max(st.shear_modulus_from_m_k))) / 1e9)
+    bx.set_xlabel("density ρ (kg/m$^3$)")
+    bx.set_ylabel("shear modulus G (GPa)")
+    bx.set_title("Shear modulus at rest")
+    bx.legend(fontsize=7, loc="upper left")
+    bx.grid(alpha=0.3)
+    return save_png(fig, path)
+
+
 def plot_eos_file(eos, out_dir) -> list[Path]:
-    """All three figures of an EOS file (path or :class:`~porous_eos.table.EosFile`)."""
+    """The figures of an EOS file (path or :class:`~porous_eos.table.EosFile`): three, and
+    strength.png when it holds triaxial tests."""
     from .table import EosFile, read_eos_file
     if not isinstance(eos, EosFile):
         eos = read_eos_file(eos)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return [plot_loading_unloading(eos, out / "loading_unloading.png"),
-            plot_sound_speed(eos, out / "sound_speed.png"),
-            plot_energy_balance(eos, out / "energy_balance.png")]
+    paths = [plot_loading_unloading(eos, out / "loading_unloading.png"),
+             plot_sound_speed(eos, out / "sound_speed.png"),
+             plot_energy_balance(eos, out / "energy_balance.png")]
+    if eos.tables.strength is not None and eos.branches.triaxial:
+        paths.append(plot_strength(eos, out / "strength.png"))
+    return paths

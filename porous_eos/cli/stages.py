@@ -121,11 +121,16 @@ def simulation_options(f):
                      help="Loading strain rate in 1/s (simulation.strain_rate).")(f)
     f = click.option("--resume", is_flag=True,
                      help="Continue an interrupted run from its work folder.")(f)
+    f = click.option("--strength", is_flag=True, default=None,
+                     help="Also run a triaxial shear test at each rho_max: the granular "
+                          "strength Y(P) and shear modulus G(rho) the exporters then use "
+                          "(simulation.strength.enabled).")(f)
     return f
 
 
-def _simulation_overrides(mode, strain_rate, rho_max):
-    return {"mode": mode, "strain_rate": strain_rate, "rho_max": _float_list(rho_max)}
+def _simulation_overrides(mode, strain_rate, rho_max, strength=None):
+    return {"mode": mode, "strain_rate": strain_rate, "rho_max": _float_list(rho_max),
+            "strength": {"enabled": True} if strength else {}}
 
 
 @click.command("simulate")
@@ -138,8 +143,8 @@ def _simulation_overrides(mode, strain_rate, rho_max):
               help="Output .h5 with /loading and /unloading/<k>" + _OUT_FOLDERS + ".")
 @click.option("--progress/--no-progress", default=True, show_default=True)
 @size_check_option
-def simulate_cmd(packing_file, preset, config_file, seed, resume, strain_rate, mode, rho_max,
-                 elements_per_box, snapshots, out, progress, no_size_check):
+def simulate_cmd(packing_file, preset, config_file, seed, resume, strength, strain_rate, mode,
+                 rho_max, elements_per_box, snapshots, out, progress, no_size_check):
     """Stage 3: mesh PACKING_FILE and run loading + unloadings -> OUT (branches)."""
     from pathlib import Path
 
@@ -152,7 +157,7 @@ def simulate_cmd(packing_file, preset, config_file, seed, resume, strain_rate, m
 
     cfg = resolve(preset, config_file, {
         "packing": {"seed": seed}, "mesh": {"elements_per_box": elements_per_box},
-        "simulation": dict(_simulation_overrides(mode, strain_rate, rho_max),
+        "simulation": dict(_simulation_overrides(mode, strain_rate, rho_max, strength),
                            snapshots=_float_list(snapshots, "--snapshots"))})
     out = Path(out)
     work = out.with_name(out.name + ".work")
@@ -186,7 +191,7 @@ def simulate_cmd(packing_file, preset, config_file, seed, resume, strain_rate, m
                    "after the loading; default: the config file's studies.scheduler, else "
                    "this machine.")
 @size_check_option
-def build_cmd(preset, config_file, seed, resume, strain_rate, mode, rho_max, grains,
+def build_cmd(preset, config_file, seed, resume, strength, strain_rate, mode, rho_max, grains,
               elements_per_box, keep_work, out, progress, scheduler, no_size_check):
     """pack -> mesh -> simulate -> fit: one EOS file OUT, ready for `porous-eos export`."""
     from ..pipeline import build
@@ -196,7 +201,7 @@ def build_cmd(preset, config_file, seed, resume, strain_rate, mode, rho_max, gra
     cfg, studies = resolve_study_config(preset, config_file, prune({
         "packing": {"seed": seed, "grains": grains},
         "mesh": {"elements_per_box": elements_per_box},
-        "simulation": _simulation_overrides(mode, strain_rate, rho_max)}))
+        "simulation": _simulation_overrides(mode, strain_rate, rho_max, strength)}))
     if scheduler is not None:
         scheduler = check_scheduler_address(scheduler, "--scheduler")
     elif studies.get("scheduler"):

@@ -245,6 +245,40 @@ class UnloadingConfig:
 
 
 @dataclass(frozen=True)
+class StrengthConfig:
+    """Stage 3c, optional: triaxial shear tests of the RVE at each rho_max, for the granular
+    strength Y(P) and the shear modulus G(rho) (porous_eos/simulate/triaxial.py)."""
+
+    enabled: bool = spec("run the triaxial tests after the unloadings (build --strength)")
+    axial_strain_rate: float = spec(
+        "axial (z) strain rate of the shear phase; the lateral walls follow the confinement",
+        "1/s", min=0.0, min_exclusive=True)
+    max_axial_strain: float = spec(
+        "the shear phase ends at this axial strain when the deviator stress has no peak "
+        "(ASTM D7181: failure is the peak deviator stress or that at 15 % axial strain)", "-",
+        min=0.0, max=0.4, min_exclusive=True)
+    peak_drop: float = spec(
+        "a peak of the deviator stress counts once it falls this fraction below its largest "
+        "value (then the test stops)", "-", min=0.0, max=0.5, min_exclusive=True)
+    peak_strain_window: float = spec(
+        "... and stays there over this much axial strain (a few grains slipping make q dip "
+        "and recover)", "-", min=0.0, max=0.2)
+    probe_drop: float = spec(
+        "elastic probe at rest: each axis's wall steps out until its stress drops by this "
+        "fraction of the pressure (at most a quarter of the grains' yield stress: an elastic "
+        "unloading), then back; it gives M and lambda, hence G",
+        "-", min=0.0, max=0.3, min_exclusive=True)
+    servo_crossings: float = spec(
+        "response time of the lateral walls' pressure servo, in crossings of the box by the "
+        "RVE's own elastic wave (sqrt(M / rho) from the probe)", "-", min=0.1, max=100.0)
+    ramp_strain: float = spec("the axial wall speed ramps up from rest over this strain", "-",
+                              min=0.0, max=0.05)
+    damping: float = spec(
+        "local damping coefficient while settling, probing and shearing (it vanishes in "
+        "equilibrium, so the quasi-static stress path is not biased)", "-", min=0.0, max=0.95)
+
+
+@dataclass(frozen=True)
 class SimulationConfig:
     """Stage 3c: the compression protocol (loading, checkpoints, unloading from each rho_max)."""
 
@@ -273,6 +307,7 @@ class SimulationConfig:
     snapshots: list[float] = spec("bulk densities at which a VTU snapshot is written", "kg/m^3")
     unloading: UnloadingConfig = spec("the unloading runs (rho_max and unloadings above say "
                                       "from where: they shape the loading run's stops)")
+    strength: StrengthConfig = spec("triaxial shear tests at each rho_max (Y(P), G(rho))")
 
     #: keys of the flat layout before the unloading section: refused, naming the new key
     renamed: ClassVar[dict] = {f"unloading_{f.name}": f"unloading.{f.name}"

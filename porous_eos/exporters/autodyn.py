@@ -16,6 +16,11 @@ material dialogue; ``!`` starts a comment. Layout::
     END PLASTIC_COMPACTION
     BEGIN ELASTIC_UNLOADING   (i, density, bulk sound speed)
     END ELASTIC_UNLOADING
+    STRENGTH = GRANULAR                 (only from an EOS file built with --strength)
+    BEGIN YIELD_PRESSURE  (i, pressure, von Mises yield stress)
+    END YIELD_PRESSURE
+    BEGIN SHEAR_MODULUS_DENSITY  (i, density, shear modulus)
+    END SHEAR_MODULUS_DENSITY
 
 Unit systems: SI (kg, m, s), mm-mg-ms (AUTODYN's default: mg/mm^3, kPa, mm/ms) and cm-g-us
 (g/cm^3, Mbar, cm/us).
@@ -25,7 +30,11 @@ from __future__ import annotations
 
 from ..quantity import Quantity
 from ._header import comment_lines
-from ._registry import Exporter, register
+from ._registry import Exporter, ExportError, register
+from ._strength import granular_strength
+
+#: AUTODYN's piecewise tables take at most this many pairs
+MAX_PAIRS = 10
 
 
 def write(tables, path, system, meta) -> None:
@@ -54,7 +63,36 @@ def write(tables, path, system, meta) -> None:
     for i, (r, c) in enumerate(zip(tables.c_knot_density, tables.c_knot_c), 1):
         lines.append(f"{i:3d}  {system.density(r):.6E}  {system.speed(c):.6E}")
     lines.append("END ELASTIC_UNLOADING")
+    lines += strength_lines(tables, system)
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def strength_lines(tables, system) -> list[str]:
+    """AUTODYN's granular strength tables (up to 10 pairs each) from the RVE's triaxial tests:
+    yield stress against pressure and shear modulus against density. None for a file built
+    without them (AUTODYN's own strength input stays the user's)."""
+    strength = granular_strength(tables)
+    if not strength.measured:
+        return []
+    for name, n in (("Y(P)", len(strength.yield_pressure)),
+                    ("G(rho)", len(strength.shear_density))):
+        if n > MAX_PAIRS:
+            raise ExportError(f"autodyn: the strength table {name} has {n} points; AUTODYN's "
+                              f"granular strength takes at most {MAX_PAIRS}: build with at most "
+                              f"{MAX_PAIRS - 1} rho_max")
+    pu, du = system.pressure_name, system.density_unit
+    lines = [f"! {line}" for line in strength.lines] + [
+        "STRENGTH = GRANULAR",
+        f"BEGIN YIELD_PRESSURE  ! i, pressure [{pu}], yield stress (von Mises) [{pu}]"]
+    lines += [f"{i:3d}  {system.pressure(p):.6E}  {system.pressure(y):.6E}"
+              for i, (p, y) in enumerate(zip(strength.yield_pressure, strength.yield_stress), 1)]
+    lines += ["END YIELD_PRESSURE",
+              f"BEGIN SHEAR_MODULUS_DENSITY  ! i, density [{du}], shear modulus [{pu}]"]
+    lines += [f"{i:3d}  {system.density(r):.6E}  {system.pressure(g):.6E}"
+              for i, (r, g) in enumerate(zip(strength.shear_density, strength.shear_modulus),
+                                         1)]
+    lines.append("END SHEAR_MODULUS_DENSITY")
+    return lines
 
 
 EXPORTER = register(Exporter(

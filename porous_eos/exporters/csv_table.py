@@ -4,7 +4,8 @@ The file is a sequence of blocks. Each block starts with a line ``# table: <name
 header row whose column names carry their unit in brackets (``density [kg/m^3]``), then the rows.
 Lines starting with ``#`` are comments. Blocks: ``loading`` (fitted curve), ``loading_knots``,
 ``sound_speed`` (per rho_max: c, monotone; c_raw; c_error), ``sound_speed_knots``, and
-``unloading`` (the P(rho, rho_max) surface in long form: rho_max, density, pressure).
+``unloading`` (the P(rho, rho_max) surface in long form: rho_max, density, pressure); from an EOS
+file built with ``--strength`` also ``strength`` (Y(P), von Mises) and ``shear_modulus`` (G(rho)).
 """
 
 from __future__ import annotations
@@ -46,6 +47,14 @@ def write(tables, path, system, meta) -> None:
                 for j, r in enumerate(tables.surface_density))
         _block(w, fh, "unloading", [f"rho_max [{du}]", f"density [{du}]", f"pressure [{pu}]"],
                rows)
+        strength = getattr(tables, "strength", None)
+        if strength is not None:
+            _block(w, fh, "strength", [f"pressure [{pu}]", f"yield [{pu}]"],
+                   zip(p(strength.pressure), p(strength.yield_stress)))
+            _block(w, fh, "shear_modulus",
+                   [f"density [{du}]", f"G [{pu}]", f"G_error [{pu}]", f"G_from_M_K [{pu}]"],
+                   zip(d(strength.shear_density), p(strength.shear_modulus),
+                       p(strength.shear_modulus_error), p(strength.shear_modulus_from_m_k)))
 
 
 EXPORTER = register(Exporter(

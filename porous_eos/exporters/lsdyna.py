@@ -24,8 +24,9 @@ The deck is an include file: ``*KEYWORD`` ... ``*END``, fixed-width fields, ``$`
     :data:`POISSON_RATIO`; yield surface J2 = A0 + A1 p + A2 p^2 of a cohesionless
     Drucker-Prager cone fitted to Mohr-Coulomb in compression with friction angle
     :data:`FRICTION_ANGLE_DEG` (A0 = A1 = 0, A2 = (6 sin phi / (sqrt 3 (3 - sin phi)))^2);
-    PC = 0 (no tension); VCR = 0 (volumetric crushing), REF = 0. G, A0..A2 are not computed by
-    porous-eos (it computes the volumetric response only): replace them with measured values.
+    PC = 0 (no tension); VCR = 0 (volumetric crushing), REF = 0. That G and A0..A2 are
+    assumptions; an EOS file built with ``--strength`` gives them from the RVE's triaxial tests
+    instead: G the largest measured, A0 = 0 and A1, A2 fitted to Y(P)^2 / 3.
 
 Curve form (``--points N``, N > 10; N = 10 or no ``--points`` writes the cards above)
     The same two keywords with their tables as ``*DEFINE_CURVE`` load curves of N points each,
@@ -76,9 +77,9 @@ from ._header import comment_lines
 from ._fields import int_field as i10
 from ._fields import real_field
 from ._registry import ExportError, Exporter, register
-# the assumed strength (MAT_005's G and yield cone), shared with the other exporters
+# the strength (MAT_005's G and yield surface), measured or assumed, shared with the others
 from ._strength import (FRICTION_ANGLE_DEG, POISSON_RATIO, assumed_shear_modulus,
-                        drucker_prager_beta)
+                        drucker_prager_beta, granular_strength)
 
 #: Points of the card form (EV1..EV10, EPS1..EPS10); more select the *DEFINE_CURVE form.
 CARD_POINTS = 10
@@ -143,7 +144,7 @@ def write(tables, path, system, meta, points: int | None = None) -> None:
                           f"kg/m^3 is not the initial density {tables.initial_density:g}; EV1 "
                           "must be 0")
     p = system.pressure
-    kun, mat_card = _soil_and_foam_card1(tables, system, k_si)
+    kun, mat_card, notes = _soil_and_foam_card1(tables, system, k_si)
 
     lines = ["*KEYWORD"] + comment_lines("$", EXPORTER, system, meta, tables)
     lines += [
@@ -160,13 +161,13 @@ def write(tables, path, system, meta, points: int | None = None) -> None:
     lines += _cards16(list(p(c_si)), [f"c{i}" for i in range(1, 11)])
     lines += _cards16([0.0] * 10, [f"t{i}" for i in range(1, 11)])
     lines += _cards16(list(p(k_si)), [f"k{i}" for i in range(1, 11)])
-    lines += [
-        "$",
+    lines += ["$"] + (notes or [
         "$ Soil and foam (MAT 5) with the same compaction curve. G (Poisson's ratio "
         f"{POISSON_RATIO:g} on KUN) and",
         f"$ A0..A2 (cohesionless cone, friction angle {FRICTION_ANGLE_DEG:g} deg) are "
         "assumptions, not computed:",
-        "$ replace them with measured shear properties. KUN = the largest K of the EOS table.",
+        "$ replace them with measured shear properties. KUN = the largest K of the EOS table."])
+    lines += [
         "*MAT_SOIL_AND_FOAM",
         "$#     mid        ro         g       kun        a0        a1        a2        pc",
         mat_card,
@@ -179,20 +180,34 @@ def write(tables, path, system, meta, points: int | None = None) -> None:
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def _soil_and_foam_card1(tables, system, k_si) -> tuple[float, str]:
-    """KUN (Pa: the largest K of the table) and card 1 of *MAT_SOIL_AND_FOAM in ``system``:
-    G from POISSON_RATIO on KUN and the yield cone of a cohesionless sand of FRICTION_ANGLE_DEG
-    (both assumed, module doc), PC = 0."""
+def _soil_and_foam_card1(tables, system, k_si) -> tuple[float, str, list]:
+    """KUN (Pa: the largest K of the table), card 1 of *MAT_SOIL_AND_FOAM in ``system`` and the
+    comment lines on its strength. Measured (the EOS file's triaxial tests): G the largest
+    measured G (MAT 5 takes one; the stiffest keeps the step safe, as KUN), A0..A2 fitted to
+    Y(P). Else G from POISSON_RATIO on KUN and the cone of a cohesionless sand of
+    FRICTION_ANGLE_DEG (both assumed, module doc). PC = 0."""
     p = system.pressure
     kun = float(np.max(k_si))
-    g = assumed_shear_modulus(kun, POISSON_RATIO)
-    beta = drucker_prager_beta(FRICTION_ANGLE_DEG)
-    # A2 multiplies p^2 in J2 = A0 + A1 p + A2 p^2: dimensionless; A1 (pressure) and A0
-    # (pressure^2) are zero for a cohesionless sand.
-    a0, a1, a2 = 0.0, 0.0, beta ** 2
-    return kun, (i10(1) + e10(system.density(tables.initial_density)) + e10(p(g)) +
-                 e10(p(kun)) + e10(a0 / system.pressure_factor ** 2) + e10(p(a1)) + e10(a2) +
-                 e10(0.0))
+    strength = granular_strength(tables)
+    if strength.measured:
+        g = float(np.max(strength.shear_modulus))
+        a0, a1, a2, error = strength.j2_coefficients()
+        notes = [f"$ {line}" for line in strength.lines] + [
+            f"$ MAT 5 takes one G: the largest measured, {p(g):.6E} {system.pressure_name}; "
+            "J2 = A0 + A1 p + A2 p^2",
+            f"$   fitted to Y^2/3 at the Y(P) knots (A0 = 0), largest error of sqrt(3 J2) "
+            f"{p(error):.3E} {system.pressure_name}."]
+    else:
+        g = assumed_shear_modulus(kun, POISSON_RATIO)
+        beta = drucker_prager_beta(FRICTION_ANGLE_DEG)
+        # A2 multiplies p^2 in J2 = A0 + A1 p + A2 p^2: dimensionless; A1 (pressure) and A0
+        # (pressure^2) are zero for a cohesionless sand.
+        a0, a1, a2 = 0.0, 0.0, beta ** 2
+        notes = None
+    card = (i10(1) + e10(system.density(tables.initial_density)) + e10(p(g)) +
+            e10(p(kun)) + e10(a0 / system.pressure_factor ** 2) + e10(p(a1)) + e10(a2) +
+            e10(0.0))
+    return kun, card, notes
 
 
 def curves_for_deck(tables, points: int):
@@ -256,7 +271,7 @@ def _define_curve(lcid, title, abscissa, ordinate, a_name, o_name) -> list[str]:
 def _write_curves(tables, path, system, meta, points: int) -> None:
     rho, x, c_si, k_si = curves_for_deck(tables, points)
     p = system.pressure
-    kun, mat_card = _soil_and_foam_card1(tables, system, k_si)
+    kun, mat_card, notes = _soil_and_foam_card1(tables, system, k_si)
     pu = system.pressure_name
     c_sys, k_sys = p(c_si), p(k_si)
 
@@ -297,13 +312,13 @@ def _write_curves(tables, path, system, meta, points: int) -> None:
     lines += ["$", f"$ K(x): unloading bulk modulus rho c^2, {pu}; x dimensionless"]
     lines += _define_curve(LC_K, "porous-eos EOS 8 K: unloading bulk modulus against "
                            "-ln(V/V0)", x, k_sys, "x", f"k [{pu}]")
-    lines += [
-        "$",
+    lines += ["$"] + (notes or [
         "$ Soil and foam (MAT 5) with the same compaction curve (LCID). G (Poisson's ratio "
         f"{POISSON_RATIO:g} on KUN) and",
         f"$ A0..A2 (cohesionless cone, friction angle {FRICTION_ANGLE_DEG:g} deg) are "
         "assumptions, not computed:",
-        "$ replace them with measured shear properties. KUN = the largest K of the curve.",
+        "$ replace them with measured shear properties. KUN = the largest K of the curve."])
+    lines += [
         "$ Cards 3-6 are unused with LCID (zeros).",
         "*MAT_SOIL_AND_FOAM",
         "$#     mid        ro         g       kun        a0        a1        a2        pc",

@@ -9,8 +9,8 @@ gamma(lambda) from each simulated branch below where Pc meets the solid line (la
 zero-pressure density, raised where the engine's Newton for lambda would not have a single root,
 c(lambda) the secant speed Pc / (rho_max - lambda), gamma the fitted exponential shape, the fit
 error per branch in the deck's comments), with knots between the branches that carry lambda and
-gamma linearly in rho_max; G(rho) and Y(P) the assumed strength of
-porous_eos/exporters/_strength.py. The starter's checks, and one of the engine's
+gamma linearly in rho_max; G(rho) and Y(P) the RVE's triaxial tests' (``build --strength``), else
+the assumed strength of porous_eos/exporters/_strength.py. The starter's checks, and one of the engine's
 (openradioss_checks.py), run before anything is written.
 
 What this relies on, from the OpenRadioss repository (OpenRadioss/OpenRadioss) as stored by the
@@ -72,7 +72,6 @@ from ._fields import int_field as i10
 from ._fields import real_field
 from ._header import comment_lines
 from ._registry import ExportError, Exporter, register
-from ._strength import FRICTION_ANGLE_DEG, POISSON_RATIO, von_mises_yield_slope
 from .openradioss_checks import check_functions
 from .openradioss_tables import LAMBDA_MARGIN, law133_functions
 
@@ -174,13 +173,10 @@ def starter_lines(tables, fn, system, meta, run) -> list[str]:
     ]
     lines += _branch_lines(fn, system)
     lines += [
-        "# ASSUMED strength, not computed by porous-eos (replace with measured values):",
-        f"#   G(rho) = 3 K (1 - 2 nu) / (2 (1 + nu)), K = rho c(rho)^2 of /table/sound_speed, "
-        f"nu = {POISSON_RATIO:g};",
-        f"#   Y(P) = {von_mises_yield_slope():.6g} P (von Mises stress), a cohesionless cone "
-        "through Mohr-Coulomb's",
-        f"#   compression meridian at friction angle {FRICTION_ANGLE_DEG:g} deg; PMIN = 0: no "
-        "tension.",
+    ]
+    lines += [f"# {line}" for line in fn.strength_lines]
+    lines += [
+        "#   PMIN = 0: no tension.",
         f"# Test: one brick of edge {edge:g} {system.length}, lateral faces fixed (uniaxial "
         "strain), the top",
         f"#   pushed by a piston to rho {d(rho_a):.6E}, pulled back to rho {d(rho_b):.6E}",

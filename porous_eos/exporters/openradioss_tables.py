@@ -1,6 +1,7 @@
 """The functions of OpenRadioss ``/EOS/COMPACTION_TAB`` and ``/MAT/LAW133`` from the EOS tables
 (SI): the compaction curve Pc(rho), the unloading speed c(lambda) and shape gamma(lambda) indexed
-by the zero-pressure density lambda, and the assumed G(rho), Y(P).
+by the zero-pressure density lambda, and G(rho), Y(P): measured by the RVE's triaxial tests when
+the EOS file has them, else assumed (exporters/_strength.py).
 
 The engine's unloading from rho_max (common_source/eos/compaction_tab.F90, see openradioss.py)
 is P(rho) = Pc(rho_max) (exp(gamma s) - 1) / (exp(gamma) - 1), s = (rho - lambda) / (rho_max -
@@ -29,7 +30,7 @@ from scipy.optimize import minimize_scalar
 
 from ..knots import knot_table
 from ._registry import ExportError
-from ._strength import POISSON_RATIO, assumed_shear_modulus, von_mises_yield_slope
+from ._strength import granular_strength
 
 #: Points of Pc(rho) chosen by the minimax knots (plus every branch's rho_max, exactly).
 COMPACTION_POINTS = 40
@@ -118,6 +119,7 @@ class Law133Functions:
     rhomax_plastic: float     # where Pc(rho) meets the solid line, kg/m^3
     branches: list = field(default_factory=list)      # BranchFit, represented in the deck
     left_out: list = field(default_factory=list)      # (rho_max, reason) not represented
+    strength_lines: tuple = ()  # where G(rho) and Y(P) come from (_strength.granular_strength)
 
 
 def compaction_function(tables) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -207,13 +209,11 @@ def law133_functions(tables) -> Law133Functions:
     gam.append(0.0)
     c_lam, c_value = np.array(lam), np.array(c)
 
-    k_rho = np.asarray(tables.c_curve_density, float)
-    k_value = k_rho * np.asarray(tables.c_curve_c, float) ** 2
-    p_top = float(np.max(tables.loading_pressure))
+    strength = granular_strength(tables)
     return Law133Functions(
         rho0=rho0, rho_tmd=rho_tmd, c_solid=c_solid, p_rho=p_rho, p_value=p_value,
         foot=foot, p_error=p_error, c_lam=c_lam, c_value=c_value, g_lam=c_lam.copy(),
-        g_value=np.array(gam), shear_rho=k_rho, shear_value=assumed_shear_modulus(k_value),
-        yield_p=np.array([0.0, p_top]),
-        yield_value=np.array([0.0, von_mises_yield_slope() * p_top]),
-        nu=POISSON_RATIO, branches=fits, left_out=left_out, rhomax_plastic=meet)
+        g_value=np.array(gam), shear_rho=strength.shear_density,
+        shear_value=strength.shear_modulus, yield_p=strength.yield_pressure,
+        yield_value=strength.yield_stress, nu=strength.poisson_ratio, branches=fits,
+        left_out=left_out, rhomax_plastic=meet, strength_lines=strength.lines)

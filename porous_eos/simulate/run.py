@@ -1,6 +1,7 @@
 """``run_protocol``: the loading run with its checkpoints at each ρmax, then one unloading run
-from each, one after the other or in worker processes; the branches are the same either way,
-bit for bit (tests/test_simulate.py)."""
+from each, one after the other or in worker processes (the branches are the same either way,
+bit for bit: tests/test_simulate.py), then with ``simulation.strength.enabled`` one triaxial
+test from each (triaxial.py)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from . import unloading as unloading_methods
 from .loading import run_loading
 from .protocol import peak_densities
 from .rve import RunContext
+from .triaxial import run_triaxial_tests
 from .unloading import NoBranch, UnloadingJob
 from .workfolder import (WorkFolder, no_branch_reason, read_branch, run_keys, write_branch,
                          write_no_branch)
@@ -40,10 +42,12 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
                                   snapshot_dir=snapshot_dir, log=log)
             unloading = run_unloadings(ctx, work, peaks, resume=resume, log=log,
                                        scheduler=scheduler)
+            triaxial = run_triaxial_tests(ctx, work, peaks, resume=resume, log=log) \
+                if sim.strength.enabled else []
         except Interrupted as exc:
             raise Interrupted(exc.signum, exc.where, exc.folder or str(workdir)) from None
     return Branches(loading=loading, unloading=unloading, solid_density=ctx.material.density,
-                    bulk_modulus=ctx.material.bulk_modulus)
+                    bulk_modulus=ctx.material.bulk_modulus, triaxial=triaxial)
 
 
 def run_unloadings(ctx: RunContext, work: WorkFolder, peaks: list[float], *, resume: bool,

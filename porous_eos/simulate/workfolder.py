@@ -53,6 +53,8 @@ def run_keys(mesh, cfg) -> tuple[str, str]:
     sim = {k: v for k, v in physics.pop("simulation").items() if k not in _NOT_IN_KEYS}
     unloading = {k: v for k, v in sim.pop("unloading").items()
                  if k not in _UNLOADING_NOT_IN_KEYS}
+    # the triaxial tests start from the loading's states: they key their own files
+    sim.pop("strength", None)
     physics["simulation"] = sim
     physics["fem"] = {k: v for k, v in physics["fem"].items() if k not in _FEM_NOT_IN_KEYS}
     h.update(json.dumps(physics, sort_keys=True).encode())
@@ -123,7 +125,7 @@ class WorkFolder:
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=True)
         marker = self.path / "run.json"
-        loading_key, unloading_key = keys
+        loading_key, unloading_key = self.keys = keys
         if marker.exists():
             stored = json.loads(marker.read_text())
             if stored.get("loading_key") != loading_key:
@@ -165,6 +167,10 @@ class WorkFolder:
     def partial_branch(self, k: int) -> Path:
         """Unloading branch k checkpointed between its stairs."""
         return self.path / f"unloading_{k}_partial.h5"
+
+    def triaxial_test(self, k: int) -> Path:
+        """The finished triaxial test at the k-th peak density (simulate/triaxial.py)."""
+        return self.path / f"triaxial_{k}.h5"
 
 
 # ---- solver states ------------------------------------------------------------------------

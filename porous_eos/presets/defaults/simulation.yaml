@@ -43,3 +43,13 @@ simulation:
                              #   (benchmarks/bench_relaxation.py compares them)
     relaxation_force_tolerance: 0.01  # relaxation: out-of-balance force / wall force
     relaxation_check_crossings: 0.1   # relaxation: crossings between two checks
+  strength:                  # triaxial tests at each rho_max: Y(P) and G(rho) (build --strength)
+    enabled: false
+    axial_strain_rate: 2000.0  # 1/s: the grain packing's overstress ~ rho c L rate stays small
+    max_axial_strain: 0.15   # ASTM D7181: no peak -> failure at 15 % axial strain
+    peak_drop: 0.05          # a peak: q 5 % below its largest value ...
+    peak_strain_window: 0.02 # ... over 2 % axial strain
+    probe_drop: 0.05         # elastic probe: 5 % axial stress drop at rest (uniaxial unloading)
+    servo_crossings: 2.0
+    ramp_strain: 0.002
+    damping: 0.7             # as the unloading holds
