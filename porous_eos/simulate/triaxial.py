@@ -160,7 +160,11 @@ def triaxial_test(ctx: RunContext, rho_max: float, checkpoint: Path) -> Triaxial
                                          unloading, material)
     unsettled += int(not probe_settled)
     confinement = float(0.5 * (settled_stress[0] + settled_stress[1]))
-    path, failure, peaked, servo = shear(solver, confinement, probe["M"], strength)
+    # the servo's stiffness: the probe's M, or where a loose packing gave none, the first
+    # stair's guess
+    servo_modulus = probe["M"] if np.isfinite(probe["M"]) and probe["M"] > 0 \
+        else PROBE_FIRST_MODULUS * material.constrained_modulus
+    path, failure, peaked, servo = shear(solver, confinement, servo_modulus, strength)
     solver.check_energy_balance()
     return TriaxialTest(
         rho_max=float(rho_max), density=density, settled_stress=settled_stress,
@@ -189,9 +193,11 @@ def elastic_probe(solver, settle, crossing: float, drop: float, unloading, mater
     (:func:`axis_cycle`), the stiffness matrix's normal columns C_ij = Δσ_i/Δε_j from them,
     and their isotropic average M = mean C_ii, λ = mean C_ij (i ≠ j), G = (M − λ)/2,
     K = (M + 2λ)/3. A packing of few grains is anisotropic (its stresses at rest differ by
-    axis): one axis alone can even give λ > M. Returns ({M, lam, G, K, anisotropy, closure,
-    axial_strain}, all holds settled); ``anisotropy`` is the spread of the C_ii over their
-    mean, ``closure`` the largest of the cycles' closures, ``axial_strain`` the z cycle's."""
+    axis): one axis alone can even give λ > M. Returns ({M, lam, G, G_error, K, anisotropy,
+    closure, axial_strain}, all holds settled); ``G_error`` is the standard error of G from the
+    scatter of the C_ii and of the C_ij, ``anisotropy`` the spread of the C_ii over their mean,
+    ``closure`` the largest of the cycles' closures (the state at rest still relaxes a little:
+    each cycle's drift is taken out as linear), ``axial_strain`` the z cycle's."""
     columns, closures, strains, settled_all = [], [], [], True
     for axis in range(3):
         column, closure, strain, settled = axis_cycle(solver, settle, crossing, drop,
@@ -263,14 +269,15 @@ def axis_cycle(solver, settle, crossing: float, drop: float, unloading, material
 
 
 def shear(solver, confinement: float, modulus: float, strength):
-    """Step 3 of the module doc: (path arrays, failure row, peaked, largest relative servo
-    error after the ramp)."""
+    """Step 3 of the module doc, ``modulus`` (Pa, > 0) the lateral stiffness the servo
+    assumes: (path arrays, failure row, peaked, the largest relative servo error from
+    SERVO_SETTLING_STRAIN_FACTOR of the axial strain limit on)."""
     s = solver.state
     size0 = s.wall_hi - s.wall_lo
     rate = strength.axial_strain_rate
     speed = rate * size0[2]
     ramp_time = strength.ramp_strain / rate
-    wave_speed = np.sqrt(max(modulus, 1.0) / solver.density())
+    wave_speed = np.sqrt(modulus / solver.density())
     response = strength.servo_crossings * float(np.mean(size0[:2])) / wave_speed
     t_start = s.time
     v = np.zeros(6)

@@ -7,6 +7,8 @@ the only place that knows its file names::
     rho_max_<k>.h5           the state at the k-th peak density (start of unloading k)
     unloading_<k>.h5         the finished unloading branch k (or why there is none)
     unloading_<k>_partial.h5 a quasi-static branch checkpointed between its stairs
+    triaxial_<k>.h5          the finished triaxial test at the k-th peak (or why there is none;
+                             simulation.strength, triaxial.py), keyed by its settings
 
 A killed run started again with ``resume=True`` continues the loading run from its last
 checkpoint and skips the unloadings already done; the solver restarts bit for bit, and loading
