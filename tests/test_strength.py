@@ -228,22 +228,25 @@ def test_without_triaxial_tests_the_decks_say_the_strength_is_assumed(tmp_path):
     assert "STRENGTH" not in text
 
 
-def test_a_build_with_strength_tests_keeps_them_and_resumes_without_redoing_them(tmp_path):
+def test_strength_tests_are_kept_resumed_and_the_same_in_a_worker_process(tmp_path):
     """run_protocol with simulation.strength on an 8-sphere RVE: one test per rho_max, stored
-    with the branches, read back equal; a resumed run reuses the finished test file."""
+    with the branches, read back equal; a resumed run reuses the finished test file; run in a
+    worker process it is the same test bit for bit."""
     from porous_eos import simulate as sm
     from porous_eos.branches import Branches
     from porous_eos.meshing import mesh_packing
     from test_simulate import _cubic_packing, _small_config
 
-    cfg = _small_config(rho_max=[2300.0], target_density=2300.0).replace(
+    cfg = _small_config(rho_max=[2100.0, 2300.0], target_density=2300.0).replace(
         {"simulation": {"strength": {"enabled": True, "max_axial_strain": 0.01}}})
+    cfg_workers = cfg.replace({"simulation": {"unloading": {"workers": 2}}})
     mesh = mesh_packing(_cubic_packing(), cfg.mesh)
     logs = []
     branches = sm.run_protocol(mesh, cfg, tmp_path / "work", log=logs.append)
-    (test,) = branches.triaxial
-    assert any(line.startswith("triaxial test 1/1") for line in logs)
-    assert test.density == pytest.approx(branches.unloading[0].rho_max, rel=0.01)
+    assert len(branches.triaxial) == 2
+    test = branches.triaxial[1]
+    assert any(line.startswith("triaxial test 2/2") for line in logs)
+    assert test.density == pytest.approx(branches.unloading[1].rho_max, rel=0.01)
     assert test.path["axial_strain"][-1] >= 0.01 or test.peaked
     assert test.failure_deviator > 0 and test.failure_pressure > test.confinement
     assert test.probe["M"] > 0 and np.isfinite(test.probe["G"])
@@ -251,14 +254,25 @@ def test_a_build_with_strength_tests_keeps_them_and_resumes_without_redoing_them
     # the density grows as the sample is squeezed at constant σ3 (a compacting packing)
     assert test.path["density"][-1] > test.path["density"][0]
     branches.save(tmp_path / "b.h5")
-    (back,) = Branches.load(tmp_path / "b.h5").triaxial
+    back = Branches.load(tmp_path / "b.h5").triaxial[1]
     np.testing.assert_array_equal(back.path["stress"], test.path["stress"])
     assert back.probe == test.probe and back.attrs == test.attrs
 
     logs.clear()
     again = sm.run_protocol(mesh, cfg, tmp_path / "work", resume=True, log=logs.append)
     assert not any(line.startswith("triaxial test") for line in logs)
-    np.testing.assert_array_equal(again.triaxial[0].path["stress"], test.path["stress"])
+    np.testing.assert_array_equal(again.triaxial[1].path["stress"], test.path["stress"])
+
+    # in worker processes of one thread (as the unloadings): the same test bit for bit
+    for f in (tmp_path / "work").glob("triaxial_*.h5"):
+        f.unlink()
+    logs.clear()
+    pooled = sm.run_protocol(mesh, cfg_workers, tmp_path / "work", resume=True,
+                             log=logs.append)
+    assert sum(line.startswith("triaxial test") for line in logs) == 2
+    for a, b in zip(pooled.triaxial, branches.triaxial):
+        np.testing.assert_array_equal(a.path["stress"], b.path["stress"])
+        assert a.probe == b.probe
 
 
 @pytest.mark.parametrize("dataset, value, says", [

@@ -24,13 +24,15 @@ failure envelope Y(P) (Y the von Mises stress, q for axisymmetric stress); porou
 turns the tests into the EOS file's tables. Stresses are the wall stresses (force over the
 current wall area), positive in compression; strains are logarithmic, positive in compression.
 Every test is written to the work folder when done; an interrupted build reruns only the test
-it was in.
+it was in. The tests are independent: with ``simulation.unloading.workers`` > 1 they run in
+one-thread worker processes as the unloadings do, with the same results bit for bit.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from pathlib import Path
 
@@ -88,44 +90,90 @@ def strength_key(loading_key: str, cfg) -> str:
 def run_triaxial_tests(ctx: RunContext, work, peaks: list[float], *, resume: bool,
                        log=print) -> list[TriaxialTest]:
     """One test from each peak's checkpoint (module doc), each written to the work folder as it
-    ends (a resumed build keeps those of the same settings); those whose RVE keeps no pressure
-    at rest are left out with a warning."""
+    ends (a resumed build keeps those of the same settings), in ``simulation.unloading.
+    workers`` one-thread processes as the unloadings (the same tests bit for bit), or here
+    when that is 1; those whose RVE keeps no pressure at rest are left out with a warning."""
     key = strength_key(work.keys[0], ctx.cfg)
-    tests = []
+    outcomes, todo = {}, []
     for k, rho_max in enumerate(peaks):
         done = work.triaxial_test(k)
         if resume and done.exists():
             with h5py.File(done, "r") as f:
                 if f.attrs.get("key") == key:
-                    if "test" in f:
-                        tests.append(TriaxialTest.read_group(f["test"]))
-                    else:
-                        log(f"warning: {f.attrs['no_test']}; ρmax {rho_max:.1f} kg/m^3 is "
-                            "left out")
+                    outcomes[k] = _read_outcome(f)
                     continue
-        interrupt.check(lambda: f"before the triaxial test at ρmax {rho_max:.1f} kg/m^3")
-        t0 = time.perf_counter()
+        todo.append((k, rho_max))
+
+    def report(k, rho_max, outcome):
+        outcomes[k] = outcome
+        if isinstance(outcome, TriaxialTest):
+            t = outcome
+            log(f"triaxial test {k + 1}/{len(peaks)} at ρ {t.density:.1f} kg/m^3: σ3 "
+                f"{t.confinement / 1e6:.2f} MPa, q_f {t.failure_deviator / 1e6:.2f} MPa at p "
+                f"{t.failure_pressure / 1e6:.2f} MPa ("
+                f"{'peak' if t.peaked else 'no peak, at the axial strain limit'}), G "
+                f"{t.shear_modulus / 1e9:.3g} GPa ({t.attrs['wall_time_s']:.0f} s)")
+
+    jobs = [(ctx, rho_max, work.peak_state(k), work.triaxial_test(k), key)
+            for k, rho_max in todo]
+    workers = min(ctx.cfg.simulation.unloading.workers or (os.cpu_count() or 1), len(todo))
+    if workers > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        # as the unloadings (run.py): spawn, densest (costliest) first, one thread each
+        mp = multiprocessing.get_context("spawn")
+        order = sorted(range(len(jobs)), key=lambda i: -todo[i][1])
         try:
-            test = triaxial_test(ctx, rho_max, work.peak_state(k))
-        except SimulationError as exc:
-            raise exc.within(f"the triaxial test at ρmax {rho_max:.1f} kg/m^3") from None
-        except NoTest as exc:
-            with atomic_h5(done) as f:
-                f.attrs["key"] = key
-                f.attrs["no_test"] = str(exc)
-            log(f"warning: {exc}; ρmax {rho_max:.1f} kg/m^3 is left out")
-            continue
-        test.attrs["wall_time_s"] = time.perf_counter() - t0
+            with ProcessPoolExecutor(workers, mp_context=mp, initializer=interrupt.worker_init,
+                                     initargs=(interrupt.shared_flag(mp),)) as ex:
+                futures = {ex.submit(triaxial_to_file, *jobs[i]): todo[i] for i in order}
+                try:
+                    for future in as_completed(futures):
+                        report(*futures[future], future.result())
+                except BaseException:
+                    for future in futures:
+                        future.cancel()
+                    raise
+        finally:
+            interrupt.release_shared_flag()
+    else:
+        for job, (k, rho_max) in zip(jobs, todo):
+            report(k, rho_max, triaxial_to_file(*job))
+    tests = []
+    for k, rho_max in enumerate(peaks):
+        if isinstance(outcomes[k], TriaxialTest):
+            tests.append(outcomes[k])
+        else:
+            log(f"warning: {outcomes[k]}; ρmax {rho_max:.1f} kg/m^3 is left out")
+    return tests
+
+
+def triaxial_to_file(ctx: RunContext, rho_max: float, checkpoint: Path, done: Path,
+                 key: str):
+    """One test (a process-pool task), written to ``done`` with ``key``: the TriaxialTest, or
+    the reason there is none (kept in the file too, so that a resumed run does not redo it)."""
+    interrupt.check(lambda: f"before the triaxial test at ρmax {rho_max:.1f} kg/m^3")
+    t0 = time.perf_counter()
+    try:
+        test = triaxial_test(ctx, rho_max, checkpoint)
+    except SimulationError as exc:
+        raise exc.within(f"the triaxial test at ρmax {rho_max:.1f} kg/m^3") from None
+    except NoTest as exc:
         with atomic_h5(done) as f:
             f.attrs["key"] = key
-            test.write_group(f.create_group("test"))
-        tests.append(test)
-        log(f"triaxial test {k + 1}/{len(peaks)} at ρ {test.density:.1f} kg/m^3: σ3 "
-            f"{test.confinement / 1e6:.2f} MPa, q_f {test.failure_deviator / 1e6:.2f} MPa at "
-            f"p {test.failure_pressure / 1e6:.2f} MPa ("
-            f"{'peak' if test.peaked else 'no peak, at the axial strain limit'}), G "
-            f"{test.shear_modulus / 1e9:.3g} GPa ({test.attrs['wall_time_s']:.0f} s)")
-    return tests
+            f.attrs["no_test"] = str(exc)
+        return str(exc)
+    test.attrs["wall_time_s"] = time.perf_counter() - t0
+    with atomic_h5(done) as f:
+        f.attrs["key"] = key
+        test.write_group(f.create_group("test"))
+    return test
+
+
+def _read_outcome(f):
+    """A finished test file's TriaxialTest, or its reason for having none."""
+    return TriaxialTest.read_group(f["test"]) if "test" in f else str(f.attrs["no_test"])
 
 
 def triaxial_test(ctx: RunContext, rho_max: float, checkpoint: Path) -> TriaxialTest:
