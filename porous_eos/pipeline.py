@@ -119,17 +119,7 @@ def _build(cfg, out: Path, work: Path, *, resume: bool, progress: bool, keep_wor
     for _, reason in tables.sound_speed_skipped:
         log(f"warning: {reason}; the branch is left out of c(ρmax)")
     if branches.triaxial:
-        from .strength import fit_strength
-        tables = dataclasses.replace(tables, strength=fit_strength(
-            branches.triaxial, tables, cfg.simulation.strength.max_axial_strain))
-        st = tables.strength
-        log(f"strength: {len(branches.triaxial)} triaxial tests, Y "
-            f"{st.test_failure_deviator.min() / 1e6:.3g}-"
-            f"{st.test_failure_deviator.max() / 1e6:.3g} MPa at P "
-            f"{st.test_failure_pressure.min() / 1e6:.3g}-"
-            f"{st.test_failure_pressure.max() / 1e6:.3g} MPa (secant friction angles "
-            f"{st.test_friction_angle.max():.0f}-{st.test_friction_angle.min():.0f} deg), G "
-            f"{st.shear_modulus.min() / 1e9:.3g}-{st.shear_modulus.max() / 1e9:.3g} GPa")
+        tables = _with_strength(tables, branches.triaxial, cfg, log)
     timings["fit_s"] = time.perf_counter() - t0
 
     energy_error = max([branches.loading.energy_balance_error()] +
@@ -148,21 +138,7 @@ def _build(cfg, out: Path, work: Path, *, resume: bool, progress: bool, keep_wor
         quality[f"wall_time_{name}"] = Quantity(seconds, "s")
     quality["peak_memory_bytes"] = Quantity(peak_memory_bytes(), "B")
     if branches.triaxial:
-        tests = branches.triaxial
-        unsettled_tests = sum(int(t.attrs.get("unsettled_holds", 0)) for t in tests)
-        if unsettled_tests:
-            log(f"warning: {unsettled_tests} triaxial-test holds did not settle within "
-                f"simulation.unloading.hold_crossings; their probe or confinement is not an "
-                "equilibrium state")
-        quality.update({
-            "triaxial_tests": Quantity(len(tests), "1"),
-            "triaxial_unsettled_holds": Quantity(unsettled_tests, "1"),
-            "triaxial_servo_error_max": Quantity(
-                max(t.attrs["servo_error_max"] for t in tests), "1"),
-            "triaxial_probe_closure_max": Quantity(
-                max(t.probe["closure"] for t in tests), "1"),
-            "triaxial_energy_balance_error_max": Quantity(
-                max(t.attrs["energy_balance_error"] for t in tests), "1")})
+        quality.update(_triaxial_quality(branches.triaxial, log))
     fit_errors = {k: q.value for k, q in tables.quality.items() if k != "energy_balance_error"}
     tables = dataclasses.replace(tables, quality={**tables.quality, **quality})
     # a signal now lets the file and the clean-up finish: the build is done
@@ -183,6 +159,37 @@ def _build(cfg, out: Path, work: Path, *, resume: bool, progress: bool, keep_wor
         **timings,
     }
     return BuildResult(out, packing, mesh, branches, tables, summary)
+
+
+def _with_strength(tables, tests, cfg, log):
+    """The tables with the strength the triaxial tests give (porous_eos.strength), and its
+    summary line."""
+    from .strength import fit_strength
+
+    st = fit_strength(tests, tables, cfg.simulation.strength.max_axial_strain)
+    log(f"strength: {len(tests)} triaxial tests, Y {st.test_failure_deviator.min() / 1e6:.3g}-"
+        f"{st.test_failure_deviator.max() / 1e6:.3g} MPa at P "
+        f"{st.test_failure_pressure.min() / 1e6:.3g}-"
+        f"{st.test_failure_pressure.max() / 1e6:.3g} MPa (secant friction angles "
+        f"{st.test_friction_angle.max():.0f}-{st.test_friction_angle.min():.0f} deg), G "
+        f"{st.shear_modulus.min() / 1e9:.3g}-{st.shear_modulus.max() / 1e9:.3g} GPa")
+    return dataclasses.replace(tables, strength=st)
+
+
+def _triaxial_quality(tests, log) -> dict:
+    """/quality's figures of the triaxial tests; a warning when a hold did not settle."""
+    unsettled = sum(int(t.attrs.get("unsettled_holds", 0)) for t in tests)
+    if unsettled:
+        log(f"warning: {unsettled} triaxial-test holds did not settle within "
+            "simulation.unloading.hold_crossings; their probe or confinement is not an "
+            "equilibrium state")
+    return {"triaxial_tests": Quantity(len(tests), "1"),
+            "triaxial_unsettled_holds": Quantity(unsettled, "1"),
+            "triaxial_servo_error_max": Quantity(
+                max(t.attrs["servo_error_max"] for t in tests), "1"),
+            "triaxial_probe_closure_max": Quantity(max(t.probe["closure"] for t in tests), "1"),
+            "triaxial_energy_balance_error_max": Quantity(
+                max(t.attrs["energy_balance_error"] for t in tests), "1")}
 
 
 def _refuse_broken(branches, cfg) -> None:

@@ -293,3 +293,30 @@ def test_a_broken_strength_table_is_one_clear_line(tmp_path, dataset, value, say
         f[dataset][...] = data
     with pytest.raises(FileFormatError, match=says.replace("/", "/")):
         read_tables(path)
+
+
+def test_build_with_strength_writes_the_tables_that_export_then_uses(tmp_path):
+    """The README's route: `porous-eos build --strength`, then `porous-eos export`."""
+    from click.testing import CliRunner
+
+    from porous_eos.cli import cli
+
+    config = tmp_path / "small.yaml"
+    config.write_text("packing:\n  grains: 12\nmesh:\n  elements_per_box: 10\n  cache: false\n"
+                      "simulation:\n  strain_rate: 2.0e+4\n  unloadings: 2\n  strength:\n"
+                      "    max_axial_strain: 0.01\n")
+    out = tmp_path / "s.h5"
+    runner = CliRunner()
+    result = runner.invoke(cli, ["build", "--config", str(config), "--strength",
+                                 "--no-progress", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "strength: 2 triaxial tests" in result.output
+    tables = read_tables(out)
+    assert tables.strength is not None and len(tables.strength.test_density) == 2
+    assert tables.quality["triaxial_tests"].value == 2
+    with h5py.File(out, "r") as f:
+        assert f["triaxial"].attrs["count"] == 2
+    deck = tmp_path / "s.k"
+    result = runner.invoke(cli, ["export", str(out), "--format", "lsdyna", "--out", str(deck)])
+    assert result.exit_code == 0, result.output
+    assert "strength MEASURED by triaxial tests of the RVE" in deck.read_text()

@@ -9,9 +9,9 @@ gamma(lambda) from each simulated branch below where Pc meets the solid line (la
 zero-pressure density, raised where the engine's Newton for lambda would not have a single root,
 c(lambda) the secant speed Pc / (rho_max - lambda), gamma the fitted exponential shape, the fit
 error per branch in the deck's comments), with knots between the branches that carry lambda and
-gamma linearly in rho_max; G(rho) and Y(P) the RVE's triaxial tests' (``build --strength``), else
-the assumed strength of porous_eos/exporters/_strength.py. The starter's checks, and one of the engine's
-(openradioss_checks.py), run before anything is written.
+gamma linearly in rho_max; G(rho) and Y(P) the RVE's triaxial tests' (``build --strength``),
+else the assumed strength of porous_eos/exporters/_strength.py. The starter's checks, and one
+of the engine's (openradioss_checks.py), run before anything is written.
 
 What this relies on, from the OpenRadioss repository (OpenRadioss/OpenRadioss) as stored by the
 search tool:
@@ -172,8 +172,6 @@ def starter_lines(tables, fn, system, meta, run) -> list[str]:
         f"{d(fn.rhomax_plastic):.6E}",
     ]
     lines += _branch_lines(fn, system)
-    lines += [
-    ]
     lines += [f"# {line}" for line in fn.strength_lines]
     lines += [
         "#   PMIN = 0: no tension.",

@@ -16,8 +16,9 @@ From the state saved at a peak density ρmax, one test
    ``strength.ramp_strain``) while the x and y walls are servo-controlled to σ3 (a PI law whose
    response time is ``strength.servo_crossings`` crossings of the RVE's own wave
    sqrt(M/ρ)), until the deviator q = σz − σ3 has peaked (stayed ``strength.peak_drop`` below
-   its largest value over ``strength.peak_strain_window`` of axial strain) or the axial strain reaches ``strength.max_axial_strain`` (ASTM D7181:
-   failure is the peak deviator stress or that at 15 % axial strain).
+   its largest value over ``strength.peak_strain_window`` of axial strain) or the axial strain
+   reaches ``strength.max_axial_strain`` (ASTM D7181: failure is the peak deviator stress or
+   that at 15 % axial strain).
 
 The failure state (p_f, q_f) of each test, with p = (σz + σx + σy)/3, is a point of the
 failure envelope Y(P) (Y the von Mises stress, q for axisymmetric stress); porous_eos.strength
