@@ -1,4 +1,5 @@
-"""The unloading branches of one build as tasks of a Dask cluster (``build --scheduler``).
+"""The unloading branches (and the triaxial tests) of one build as tasks of a Dask cluster
+(``build --scheduler``).
 
 After the loading, each ρmax's checkpoint goes to a worker with the RVE (no shared disk); the
 worker runs the branch on one thread in a temporary folder of its own and sends the branch
@@ -12,6 +13,7 @@ again on ``--resume``: its partial checkpoints stay on the worker.
 from __future__ import annotations
 
 import tempfile
+import time
 from pathlib import Path
 
 from ..errors import UserError
@@ -53,8 +55,35 @@ def unload_on_cluster(address: str, ctx: RunContext, jobs: list, todo: list):
     """Yield ``((k, rho_max), result)`` as the cluster finishes the branches of ``jobs``
     (UnloadingJob, done file) at the peaks ``todo`` ((k, rho_max)); a worker's exception is
     raised here. A signal to this process cancels what is left (interrupt.check)."""
-    import time
+    checkpoints = [Path(job.checkpoint) for job, _ in jobs]
+    yield from run_on_cluster(address, ctx, unload_task, checkpoints, todo,
+                              ("branch", "branches"))
 
+
+def triaxial_task(ctx: RunContext, rho_max: float, checkpoint: bytes):
+    """On a worker: the triaxial test from the ρmax state ``checkpoint`` (the file's bytes),
+    as a TriaxialTest, or the reason there is none (triaxial.py)."""
+    from .triaxial import NoTest, triaxial_test
+
+    limit_to_one_thread()
+    with tempfile.TemporaryDirectory(prefix="porous-eos-triaxial-") as tmp:
+        path = Path(tmp) / "rho_max.h5"
+        path.write_bytes(checkpoint)
+        t0 = time.perf_counter()
+        try:
+            test = triaxial_test(ctx, rho_max, path)
+        except NoTest as exc:
+            return str(exc)
+        test.attrs["wall_time_s"] = time.perf_counter() - t0
+        return test
+
+
+def run_on_cluster(address: str, ctx: RunContext, task, checkpoints: list, todo: list,
+                   what: str):
+    """Yield ``((k, rho_max), result)`` as the cluster finishes ``task(ctx, rho_max,
+    checkpoint bytes)`` for each of ``checkpoints`` at the peaks ``todo`` ((k, rho_max)),
+    densest first; a worker's exception is raised here. A signal to this process cancels
+    what is left (interrupt.check). ``what``: (one, several) tasks' name in the messages."""
     from dask.distributed import as_completed
 
     fem = ctx.cfg.fem
@@ -65,11 +94,9 @@ def unload_on_cluster(address: str, ctx: RunContext, jobs: list, todo: list):
     try:
         shared = client.scatter(pinned, broadcast=True)
         futures = {}
-        for rank, i in enumerate(sorted(range(len(jobs)), key=lambda i: -todo[i][1])):
-            job = jobs[i][0]
-            future = client.submit(unload_task, shared, job.rho_max,
-                                   Path(job.checkpoint).read_bytes(), pure=False,
-                                   priority=len(jobs) - rank)
+        for rank, i in enumerate(sorted(range(len(todo)), key=lambda i: -todo[i][1])):
+            future = client.submit(task, shared, todo[i][1], checkpoints[i].read_bytes(),
+                                   pure=False, priority=len(todo) - rank)
             futures[future] = todo[i]
         finished = as_completed(list(futures))
         left = len(futures)
@@ -81,7 +108,7 @@ def unload_on_cluster(address: str, ctx: RunContext, jobs: list, todo: list):
                     left -= 1
                     yield futures[future], future.result()
                 interrupt.check(lambda: f"while the cluster at {address} ran {left} more "
-                                        f"branch{'' if left == 1 else 'es'}")
+                                        f"{what[0] if left == 1 else what[1]}")
         finally:
             for future in futures:
                 future.cancel()

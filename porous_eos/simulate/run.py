@@ -42,7 +42,8 @@ def run_protocol(mesh, cfg, workdir: str | Path, *, resume: bool = False,
                                   snapshot_dir=snapshot_dir, log=log)
             unloading = run_unloadings(ctx, work, peaks, resume=resume, log=log,
                                        scheduler=scheduler)
-            triaxial = run_triaxial_tests(ctx, work, peaks, resume=resume, log=log) \
+            triaxial = run_triaxial_tests(ctx, work, peaks, resume=resume, log=log,
+                                          scheduler=scheduler) \
                 if sim.strength.enabled else []
         except Interrupted as exc:
             raise Interrupted(exc.signum, exc.where, exc.folder or str(workdir)) from None

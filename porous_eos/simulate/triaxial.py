@@ -26,7 +26,8 @@ turns the tests into the EOS file's tables. Stresses are the wall stresses (forc
 current wall area), positive in compression; strains are logarithmic, positive in compression.
 Every test is written to the work folder when done; an interrupted build reruns only the test
 it was in. The tests are independent: with ``simulation.unloading.workers`` > 1 they run in
-one-thread worker processes as the unloadings do, with the same results bit for bit.
+one-thread worker processes, with ``build --scheduler`` on a Dask cluster (cluster.py), as the
+unloadings do, with the same results bit for bit.
 """
 
 from __future__ import annotations
@@ -89,11 +90,12 @@ def strength_key(loading_key: str, cfg) -> str:
 
 
 def run_triaxial_tests(ctx: RunContext, work, peaks: list[float], *, resume: bool,
-                       log=print) -> list[TriaxialTest]:
+                       log=print, scheduler: str | None = None) -> list[TriaxialTest]:
     """One test from each peak's checkpoint (module doc), each written to the work folder as it
-    ends (a resumed build keeps those of the same settings), in ``simulation.unloading.
-    workers`` one-thread processes as the unloadings (the same tests bit for bit), or here
-    when that is 1; those whose RVE keeps no pressure at rest are left out with a warning."""
+    ends (a resumed build keeps those of the same settings): on the Dask cluster at
+    ``scheduler`` as the unloadings (cluster.py), or in ``simulation.unloading.workers``
+    one-thread processes, or here when that is 1 (the same tests bit for bit every way);
+    those whose RVE keeps no pressure at rest are left out with a warning."""
     key = strength_key(work.keys[0], ctx.cfg)
     outcomes, todo = {}, []
     for k, rho_max in enumerate(peaks):
@@ -118,7 +120,15 @@ def run_triaxial_tests(ctx: RunContext, work, peaks: list[float], *, resume: boo
     jobs = [(ctx, rho_max, work.peak_state(k), work.triaxial_test(k), key)
             for k, rho_max in todo]
     workers = min(ctx.cfg.simulation.unloading.workers or (os.cpu_count() or 1), len(todo))
-    if workers > 1:
+    if scheduler and jobs:
+        from .cluster import run_on_cluster, triaxial_task
+
+        checkpoints = [Path(job[2]) for job in jobs]
+        for (k, rho_max), result in run_on_cluster(scheduler, ctx, triaxial_task, checkpoints,
+                                                   todo, ("triaxial test", "triaxial tests")):
+            _write_outcome(work.triaxial_test(k), key, result)
+            report(k, rho_max, result)
+    elif workers > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -161,15 +171,21 @@ def triaxial_to_file(ctx: RunContext, rho_max: float, checkpoint: Path, done: Pa
     except SimulationError as exc:
         raise exc.within(f"the triaxial test at ρmax {rho_max:.1f} kg/m^3") from None
     except NoTest as exc:
-        with atomic_h5(done) as f:
-            f.attrs["key"] = key
-            f.attrs["no_test"] = str(exc)
-        return str(exc)
+        return _write_outcome(done, key, str(exc))
     test.attrs["wall_time_s"] = time.perf_counter() - t0
+    return _write_outcome(done, key, test)
+
+
+def _write_outcome(done: Path, key: str, outcome):
+    """A finished test (a TriaxialTest, or the reason there is none) to ``done`` with
+    ``key``; returns ``outcome``."""
     with atomic_h5(done) as f:
         f.attrs["key"] = key
-        test.write_group(f.create_group("test"))
-    return test
+        if isinstance(outcome, TriaxialTest):
+            outcome.write_group(f.create_group("test"))
+        else:
+            f.attrs["no_test"] = outcome
+    return outcome
 
 
 def _read_outcome(f):
