@@ -145,7 +145,8 @@ def plot_strength(eos, path) -> Path:
     ax.set_xlabel("mean stress p (MPa)")
     ax.set_ylabel("deviator q = σ$_1$ − σ$_3$ (MPa)")
     ax.set_title("Triaxial tests: ● peak, □ at the axial strain limit")
-    ax.legend(fontsize=7, loc="upper left")
+    # below the axes: inside, the tests' legend would hide the envelope
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     ax.grid(alpha=0.3)
     bx.errorbar(st.shear_density, st.shear_modulus / 1e9, yerr=st.shear_modulus_error / 1e9,
                 fmt="o", capsize=3, color="C0", label="G = (M − λ)/2, elastic cycles")
