@@ -63,12 +63,6 @@ class GranularStrength:
     friction_angle_deg: float
     lines: tuple
 
-    def shear_modulus_at(self, rho):
-        return np.interp(rho, self.shear_density, self.shear_modulus)
-
-    def yield_at(self, p):
-        return np.interp(p, self.yield_pressure, self.yield_stress)
-
     def j2_coefficients(self) -> tuple[float, float, float, float]:
         """(A0, A1, A2, largest error of Y) of J2 = A0 + A1 p + A2 p^2 fitted by least squares
         to Y^2 / 3 at the knots, cohesionless (A0 = 0): LS-DYNA MAT_005's yield surface. The

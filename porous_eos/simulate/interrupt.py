@@ -125,3 +125,29 @@ def worker_init(flag) -> None:
     _shared, _deferred, _installed = flag, 1, True
     for s in SIGNALS:
         signal.signal(s, _handler)
+
+
+def in_worker_processes(workers: int, tasks, on_done) -> None:
+    """Run ``tasks`` ([(label, function, args)], started in this order) in ``workers``
+    spawned processes of one kernel thread each that see this process's stop signal
+    (worker_init); ``on_done(label, get)`` as each ends, ``get()`` giving its result or
+    raising its exception. Spawn, not fork: the loading run has started numba's thread pool in
+    this process. When ``on_done`` raises (a blow-up, a second signal), the tasks not started
+    are not started."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    mp = multiprocessing.get_context("spawn")
+    try:
+        with ProcessPoolExecutor(workers, mp_context=mp, initializer=worker_init,
+                                 initargs=(shared_flag(mp),)) as ex:
+            futures = {ex.submit(function, *args): label for label, function, args in tasks}
+            try:
+                for future in as_completed(futures):
+                    on_done(futures[future], future.result)
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
+    finally:
+        release_shared_flag()

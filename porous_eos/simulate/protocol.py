@@ -87,15 +87,31 @@ def unloading_programme(sim, box_length: float, material, start_time: float,
     return WallProgramme(np.array(times), np.vstack(velocities)), release
 
 
-def stair_programme(sim, start_time: float, duration: float, box_size, density: float,
-                    new_density: float) -> WallProgramme:
-    """Moving walls out so that the bulk density goes from ``density`` to ``new_density``: a
-    triangular velocity pulse over ``duration`` (rest at both ends, no shock)."""
-    axes = moving_axes(sim)
-    stretch = (density / new_density) ** (1.0 / len(axes))
-    v = np.zeros(6)
-    for k in axes:
-        v[2 * k + 1] = 2.0 * box_size[k] * (stretch - 1.0) / duration
+def stop_programme(state, unloading, crossing: float) -> WallProgramme:
+    """The walls of ``state`` (a FemState) decelerating linearly to rest over
+    ``unloading.stop_crossings`` wave crossings (within a millionth of a crossing at 0): how
+    an unloading, and a triaxial test, start from a ρmax state."""
+    ramp = max(unloading.stop_crossings, 1e-6) * crossing
+    return WallProgramme(np.array([state.time, state.time + ramp]),
+                         np.vstack([state.wall_velocity, np.zeros(6)]))
+
+
+def wall_pulse(start_time: float, duration: float, distances) -> WallProgramme:
+    """Each wall moved by its ``distances`` (6, m, signed along +e_k) in a triangular velocity
+    pulse over ``duration`` (rest at both ends, no shock)."""
+    v = 2.0 * np.asarray(distances, dtype=np.float64) / duration
     rest = np.zeros(6)
     return WallProgramme(np.array([start_time, start_time + 0.5 * duration,
                                    start_time + duration]), np.vstack([rest, v, rest]))
+
+
+def stair_programme(sim, start_time: float, duration: float, box_size, density: float,
+                    new_density: float) -> WallProgramme:
+    """Moving walls out so that the bulk density goes from ``density`` to ``new_density``, in
+    one :func:`wall_pulse`."""
+    axes = moving_axes(sim)
+    stretch = (density / new_density) ** (1.0 / len(axes))
+    distances = np.zeros(6)
+    for k in axes:
+        distances[2 * k + 1] = box_size[k] * (stretch - 1.0)
+    return wall_pulse(start_time, duration, distances)

@@ -104,27 +104,11 @@ def run_unloadings(ctx: RunContext, work: WorkFolder, peaks: list[float], *, res
             signum = exc.signum
             stopped.append((len(peaks), "the unloadings, " + exc.where))
     elif workers > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        # spawn, not fork: the loading run has started numba's thread pool in this process
         # the densest branches cost most (smaller steps, more contact): they go first
         order = sorted(range(len(jobs)), key=lambda i: -todo[i][1])
-        mp = multiprocessing.get_context("spawn")
-        try:
-            with ProcessPoolExecutor(workers, mp_context=mp, initializer=interrupt.worker_init,
-                                     initargs=(interrupt.shared_flag(mp),)) as ex:
-                futures = {ex.submit(unload_to_file, ctx, *jobs[i]): todo[i] for i in order}
-                try:
-                    for future in as_completed(futures):
-                        outcome_of(*futures[future], future.result)
-                except BaseException:
-                    # a blow-up or a second signal: the branches not started are not started
-                    for future in futures:
-                        future.cancel()
-                    raise
-        finally:
-            interrupt.release_shared_flag()
+        interrupt.in_worker_processes(
+            workers, [(todo[i], unload_to_file, (ctx, *jobs[i])) for i in order],
+            lambda peak, get: outcome_of(*peak, get))
     else:
         for job, (k, rho_max) in zip(jobs, todo):
             if not stopped:

@@ -47,7 +47,7 @@ from ..fem.state import StopWhen
 from ..fem.walls import WallProgramme
 from ..io import atomic_h5
 from . import interrupt
-from .protocol import crossing_time
+from .protocol import crossing_time, stop_programme, wall_pulse
 from .rve import RunContext
 from .unloading.equilibrium import DampedHold
 from .workfolder import load_state
@@ -129,25 +129,11 @@ def run_triaxial_tests(ctx: RunContext, work, peaks: list[float], *, resume: boo
             _write_outcome(work.triaxial_test(k), key, result)
             report(k, rho_max, result)
     elif workers > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        # as the unloadings (run.py): spawn, densest (costliest) first, one thread each
-        mp = multiprocessing.get_context("spawn")
+        # as the unloadings (run.py): densest (costliest) first
         order = sorted(range(len(jobs)), key=lambda i: -todo[i][1])
-        try:
-            with ProcessPoolExecutor(workers, mp_context=mp, initializer=interrupt.worker_init,
-                                     initargs=(interrupt.shared_flag(mp),)) as ex:
-                futures = {ex.submit(triaxial_to_file, *jobs[i]): todo[i] for i in order}
-                try:
-                    for future in as_completed(futures):
-                        report(*futures[future], future.result())
-                except BaseException:
-                    for future in futures:
-                        future.cancel()
-                    raise
-        finally:
-            interrupt.release_shared_flag()
+        interrupt.in_worker_processes(
+            workers, [(todo[i], triaxial_to_file, jobs[i]) for i in order],
+            lambda peak, get: report(*peak, get()))
     else:
         for job, (k, rho_max) in zip(jobs, todo):
             report(k, rho_max, triaxial_to_file(*job))
@@ -203,9 +189,7 @@ def triaxial_test(ctx: RunContext, rho_max: float, checkpoint: Path) -> Triaxial
     settle = DampedHold(unloading, cfg.fem)
     settle.damping = strength.damping
     state, _, _ = load_state(checkpoint)
-    ramp = max(unloading.stop_crossings, 1e-6) * crossing
-    stop = WallProgramme(np.array([state.time, state.time + ramp]),
-                         np.vstack([state.wall_velocity, np.zeros(6)]))
+    stop = stop_programme(state, unloading, crossing)
     solver = ctx.new_solver(stop, state, damping=strength.damping)
     settle.prepare(solver, resumed=False)
     p_loading = solver.pressure()
@@ -241,16 +225,6 @@ def triaxial_test(ctx: RunContext, rho_max: float, checkpoint: Path) -> Triaxial
                        / max(confinement, 1.0)),
                    axial_strain_rate=strength.axial_strain_rate,
                    energy_balance_error=solver.energies()["balance_error"]))
-
-
-def axial_pulse(start: float, duration: float, distance: float, wall: int) -> WallProgramme:
-    """``wall`` moved ``distance`` (m, signed along +e_k) by a triangular velocity pulse over
-    ``duration`` (rest at both ends); the other walls at rest."""
-    v = np.zeros(6)
-    v[wall] = 2.0 * distance / duration
-    rest = np.zeros(6)
-    return WallProgramme(np.array([start, start + 0.5 * duration, start + duration]),
-                         np.vstack([rest, v, rest]))
 
 
 def elastic_probe(solver, settle, crossing: float, drop: float, unloading, material):
@@ -305,7 +279,9 @@ def axis_cycle(solver, settle, crossing: float, drop: float, unloading, material
     def stair(distance):
         nonlocal settled_all
         start = solver.state.time
-        solver.programme = axial_pulse(start, duration, distance, wall)
+        distances = np.zeros(6)
+        distances[wall] = distance
+        solver.programme = wall_pulse(start, duration, distances)
         solver.run(StopWhen(end_time=start + duration))
         settled, _ = settle.settle(solver, crossing, tolerance, unloading.hold_crossings)
         settled_all &= settled

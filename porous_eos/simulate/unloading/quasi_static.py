@@ -25,7 +25,7 @@ from ...fem.solver import FemSolver
 from ...fem.state import StopWhen
 from ...fem.walls import WallProgramme
 from .. import interrupt, workfolder
-from ..protocol import crossing_time, stair_programme
+from ..protocol import crossing_time, stair_programme, stop_programme
 from ..rve import RunContext, to_branch_history
 from ..workfolder import load_state, save_state
 from .base import NoBranch, UnloadingJob, end_pressure
@@ -97,10 +97,7 @@ def unload_quasi_static(ctx: RunContext, job: UnloadingJob) -> Branch:
         settle.prepare(solver, resumed=True)
     else:
         state, _, _ = load_state(job.checkpoint)
-        # the walls decelerate linearly (within a millionth of a crossing at 0)
-        ramp = max(unloading.stop_crossings, 1e-6) * crossing
-        stop = WallProgramme(np.array([state.time, state.time + ramp]),
-                             np.vstack([state.wall_velocity, np.zeros(6)]))
+        stop = stop_programme(state, unloading, crossing)
         solver = ctx.new_solver(stop, state, damping=settle.damping)
         settle.prepare(solver, resumed=False)
         p_loading = solver.pressure()
