@@ -48,14 +48,19 @@ TABLE_DATASETS = (
     ("table/unloading", "branch_rho_zero", "branch_rho_zero", "kg/m^3"),
 )
 
-# optional 1-sigma spread over realizations: (EosTables.spread key, group, the dataset of that
-# group it goes with, same shape and units)
-SPREAD_DATASETS = (
+# optional companions of a table, same shape and units as the dataset they go with:
+# (EosTables dict key, group, that dataset). Two kinds: the 1-sigma spread over realizations
+# (``spread``) and the discretization error (``discretization_error``).
+COMPANION_DATASETS = (
     ("loading", "table/loading", "pressure", "Pa"),
     ("sound_speed", "table/sound_speed", "curve_c", "m/s"),
     ("unloading", "table/unloading", "pressure", "Pa"),
 )
 SPREAD_STATISTIC = "sample standard deviation (ddof = 1) over the realizations"
+DISCRETIZATION_METHOD = ("grid convergence index of the finest mesh: Richardson extrapolation "
+                         "with the observed order, Fs 1.25, or the assumed order 1 and Fs 3 "
+                         "where the sizes are not in the asymptotic range "
+                         "(porous_eos.studies.richardson)")
 
 # scalar attributes of /table/loading: (EosTables attribute, units)
 TABLE_SCALARS = (("initial_density", "kg/m^3"), ("solid_density", "kg/m^3"),
@@ -174,6 +179,10 @@ class EosTables(EosCurves):
     #: build: {"loading": like loading_pressure, "sound_speed": like c_curve_c,
     #: "unloading": like surface_pressure}; see docs/eos_file.md
     spread: dict = field(default_factory=dict)
+    #: the finest mesh's discretization error band (``porous-eos study mesh``, ``build
+    #: --estimate-error``), empty without one: same keys, shapes and units as ``spread``; the
+    #: element sizes behind it are in quality["discretization_element_sizes"]
+    discretization_error: dict = field(default_factory=dict)
     #: (rho_max kg/m^3, reason) of each unloading branch that gave no sound speed (not stored)
     sound_speed_skipped: list = field(default_factory=list)
     #: the granular strength Y(P) and G(rho) from the RVE's triaxial tests
@@ -217,20 +226,11 @@ class EosTables(EosCurves):
         write_quantities(root.create_group("quality"), self.quality)
 
     def _write_spread(self, root) -> None:
-        unknown = sorted(set(self.spread) - {key for key, *_ in SPREAD_DATASETS})
-        if unknown:
-            raise ValueError(f"EosTables.spread: unknown table {unknown[0]!r}")  # programming error
         realizations = self.quality.get("realizations", Quantity(0)).value
-        for key, group, companion, units in SPREAD_DATASETS:
-            if key not in self.spread:
-                continue
-            values = np.asarray(self.spread[key], dtype=np.float64)
-            g = root[group]
-            if values.shape != g[companion].shape:
-                raise ValueError(f"EosTables.spread[{key!r}]: shape {values.shape} is not that of "
-                                 f"/{group}/{companion} {g[companion].shape}")  # programming error
-            write_dataset(g, "spread", values, units, of=companion, statistic=SPREAD_STATISTIC,
+        _write_companions(root, "spread", self.spread, statistic=SPREAD_STATISTIC,
                           realizations=int(realizations))
+        _write_companions(root, "discretization_error", self.discretization_error,
+                          method=DISCRETIZATION_METHOD)
 
     @classmethod
     def read_groups(cls, root, origin: str = "file") -> "EosTables":
@@ -248,19 +248,39 @@ class EosTables(EosCurves):
                 raise FileFormatError(f"{origin}: /table/loading has no {attr!r} attribute")
             values[attr] = float(lg.attrs[attr])
         quality = read_quantities(root["quality"]) if "quality" in root else {}
-        return cls(**values, quality=quality, spread=_read_spread(root, origin),
+        return cls(**values, quality=quality,
+                   spread=_read_companions(root, "spread", origin),
+                   discretization_error=_read_companions(root, "discretization_error", origin),
                    strength=StrengthTable.read_groups(root, origin))
 
 
-def _read_spread(root, origin) -> dict:
-    spread = {}
-    for key, group, companion, _ in SPREAD_DATASETS:
-        g = root[group]
-        if "spread" not in g:
+def _write_companions(root, name: str, values_by_key: dict, **attrs) -> None:
+    unknown = sorted(set(values_by_key) - {key for key, *_ in COMPANION_DATASETS})
+    if unknown:
+        raise ValueError(f"EosTables.{name}: unknown table {unknown[0]!r}")  # programming error
+    for key, group, companion, units in COMPANION_DATASETS:
+        if key not in values_by_key:
             continue
-        values = np.asarray(g["spread"][()], dtype=np.float64)
+        values = np.asarray(values_by_key[key], dtype=np.float64)
+        g = root[group]
         if values.shape != g[companion].shape:
-            raise FileFormatError(f"{origin}: /{group}/spread has shape {values.shape}; it must "
+            raise ValueError(f"EosTables.{name}[{key!r}]: shape {values.shape} is not that of "
+                             f"/{group}/{companion} {g[companion].shape}")  # programming error
+        write_dataset(g, name, values, units, of=companion, **attrs)
+
+
+def _read_companions(root, name: str, origin) -> dict:
+    found = {}
+    for key, group, companion, _ in COMPANION_DATASETS:
+        g = root[group]
+        if name not in g:
+            continue
+        values = np.asarray(g[name][()], dtype=np.float64)
+        if values.shape != g[companion].shape:
+            raise FileFormatError(f"{origin}: /{group}/{name} has shape {values.shape}; it must "
                                   f"be that of /{group}/{companion}, {g[companion].shape}")
-        spread[key] = values
-    return spread
+        if name == "discretization_error" and not np.all(values >= 0):  # NaN fails too
+            raise FileFormatError(f"{origin}: /{group}/{name} holds a negative or non-finite "
+                                  "value; it must be a band width >= 0")
+        found[key] = values
+    return found

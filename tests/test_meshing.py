@@ -304,7 +304,7 @@ def test_cli_mesh_writes_the_file_and_a_summary(tmp_path):
         "mesh", str(pack), "--out", str(out), "--elements-per-box", "16", "--no-progress",
         "--config", _write_config(tmp_path, cache="false", processes=1)])
     assert result.exit_code == 0, result.output
-    assert "2 bodies (1 grains)" in result.output and "volume error" in result.output
+    assert "2 bodies (1 grains)" in result.output and "solid volume" in result.output
     assert meshio.read(out).cells_dict["tetra"].shape[1] == 4
 
 
@@ -330,3 +330,81 @@ def test_grain_mesh_defaults_for_hand_built_meshes():
                      surface=np.zeros((0, 3), np.int64), surface_body=np.zeros(0, np.int32),
                      nodal_volume=np.zeros(4), body_sphere=np.zeros(1, np.int32), box_length=1.0)
     assert mesh.body_shift.shape == (1, 3)
+
+
+# ---- mesh.preserve_volume (meshing/volume.py) ---------------------------------------------
+
+@pytest.fixture(scope="module")
+def jammed_draft():
+    """The draft's jammed 20-grain packing (about 7 contacts per grain closer than 1e-6 r),
+    meshed at L/12 as faceted and as volume-preserving."""
+    from porous_eos.packing import pack
+
+    cfg = load_config("draft")
+    packing = pack(cfg.packing)
+    meshes = {flag: mesh_packing(packing, dataclasses.replace(
+        cfg.mesh, cache=False, processes=1, preserve_volume=flag)) for flag in (False, True)}
+    return packing, meshes
+
+
+def test_preserved_bodies_hold_the_packing_solid_volume(jammed_draft):
+    packing, meshes = jammed_draft
+    faceted, preserved = meshes[False], meshes[True]
+    h = packing.box_length / 12
+    # The faceted mesh misses several per cent of the solid; the preserved one none of it.
+    assert faceted.volume / packing.solid_volume - 1 < -0.02
+    assert preserved.volume == pytest.approx(packing.solid_volume, rel=1e-9)
+    # Every body holds its exact piece volume times one factor (slivers and deepened cuts
+    # spread evenly), within the brentq tolerance.
+    factor = packing.solid_volume / preserved.body_exact_volume.sum()
+    np.testing.assert_allclose(body_volumes(preserved), factor * preserved.body_exact_volume,
+                               rtol=1e-9)
+    assert np.all(np.abs(preserved.quality["body_volume_error"]) < 1e-9)
+    # Same nodes and tets (numbered by the moved centroids, so matched by position); only the
+    # spherical surface moved, outward, by a few per cent of h.
+    from scipy.spatial import cKDTree
+
+    assert (preserved.n_nodes, preserved.n_tets) == (faceted.n_nodes, faceted.n_tets)
+    _, match = cKDTree(faceted.nodes).query(preserved.nodes)
+    assert len(np.unique(match)) == faceted.n_nodes
+    displacement = preserved.nodes - faceted.nodes[match]
+    moved = np.linalg.norm(displacement, axis=1)
+    surface = np.zeros(faceted.n_nodes, dtype=bool)
+    surface[faceted.surface.ravel()] = True
+    assert np.all(moved[~surface[match]] == 0.0)
+    np.testing.assert_array_equal(np.sort(match[preserved.tets], axis=1)[
+        np.lexsort(np.sort(match[preserved.tets], axis=1).T[::-1])],
+        np.sort(faceted.tets, axis=1)[np.lexsort(np.sort(faceted.tets, axis=1).T[::-1])])
+    assert 0.01 * h < moved.max() == pytest.approx(preserved.quality["largest_surface_move"])
+    assert moved.max() < 0.1 * h
+    # Nodes on the walls stay on them, exactly.
+    for k in range(3):
+        for wall in (0.0, packing.box_length):
+            np.testing.assert_array_equal(preserved.nodes[:, k] == wall,
+                                          faceted.nodes[match, k] == wall)
+    assert_valid_bodies(preserved)
+    assert preserved.tet_volumes().min() > 0.5 * faceted.tet_volumes().min()
+
+
+def test_preserved_grains_that_touch_do_not_overlap(jammed_draft):
+    """The outward move stops short of neighbours: at rest no node is inside another body,
+    so the contact holds no spring and no energy, as for the faceted mesh."""
+    from porous_eos.fem.contact import GrainContact
+
+    _, meshes = jammed_draft
+    cfg = load_config("draft").contact
+    for flag, mesh in meshes.items():
+        contact = GrainContact.from_mesh(mesh, 2650.0 * mesh.nodal_volume, 37.7e9, cfg)
+        force = np.zeros_like(mesh.nodes)
+        energy = contact.add_forces(mesh.nodes, np.zeros_like(mesh.nodes), force)
+        assert contact.records == 0 and energy == 0.0, flag
+        assert not force.any(), flag
+
+
+def test_preserve_volume_off_keeps_the_faceted_mesh(jammed_draft):
+    _, meshes = jammed_draft
+    q = meshes[False].quality
+    assert q["restored_volume"] == 0.0 and q["largest_surface_move"] == 0.0
+    assert q["faceted_volume"] == pytest.approx(meshes[False].volume, rel=1e-12)
+    assert meshes[True].quality["faceted_volume"] == pytest.approx(q["faceted_volume"],
+                                                                    rel=1e-12)

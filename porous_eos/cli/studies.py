@@ -73,7 +73,7 @@ def _report(report, t0):
 @click.group("study", cls=UserErrorGroup)
 def study_group():
     """Studies of many simulations, in parallel (local pool or Dask cluster): realizations,
-    size, rate, porosity. Each writes an HDF5 file and a PNG."""
+    size, rate, porosity, mesh. Each writes an HDF5 file and a PNG."""
 
 
 def _model_options(f):
@@ -189,6 +189,35 @@ def porosity_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_ca
     _comparison("porosity", lambda cfg: porosity_cases(values, cfg), preset, config_file, seed,
                 _model_overrides(elements_per_box, grains),
                 (workers, scheduler, cache_dir, no_cache, progress), out)
+
+
+@study_group.command("mesh", short_help="Mesh convergence: Richardson error of the tables.")
+@config_options
+@execution_options
+@click.option("--elements-per-box", "sizes", default="12,16,24", show_default=True,
+              help="Mesh sizes h = L/N, comma-separated (three or more give the observed "
+                   "order).")
+@click.option("--grains", default=None, metavar="N", help="Grains (packing.grains).")
+@click.option("--out", type=click.Path(dir_okay=False), default="mesh.h5", show_default=True,
+              help="The finest mesh's EOS file with /table/*/discretization_error (.h5); the "
+                   "figure beside it (.png).")
+def mesh_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_cache, progress,
+             sizes, grains, out):
+    """Mesh convergence: the same packing built at each mesh size; the finest tables with
+    their discretization error (Richardson extrapolation with the observed order)."""
+    from ..studies.execute import TaskRunner
+    from ..studies.inputs import check_out, parse_list
+    from ..studies.mesh_convergence import check_sizes, run_mesh_study
+
+    t0 = time.perf_counter()
+    values = parse_list(sizes, "--elements-per-box", "integers >= 4", integer=True, low=3)
+    check_sizes(values)
+    out = check_out(out, "EOS file")
+    cfg, settings = _study_setup(preset, config_file, seed, _model_overrides(None, grains),
+                                 workers, scheduler, cache_dir, no_cache, progress)
+    with TaskRunner(settings, log=click.echo) as runner:
+        report = run_mesh_study(cfg, values, runner, out, log=click.echo)
+    _report(report, t0)
 
 
 @click.command("calibrate", short_help="Fit material parameters to a measured loading curve (paper Fig 5).")

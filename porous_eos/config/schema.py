@@ -78,6 +78,10 @@ class MeshConfig:
         "element size on the spherical grain surfaces over h (below 1 reduces the faceting "
         "volume deficit, about 0.35 (size/r)^2, at the price of more and smaller elements)",
         "-", min=0.1, max=1.0)
+    preserve_volume: bool = spec(
+        "move each grain's spherical surface nodes out until its body holds its packing "
+        "grain's solid volume (faceting, slivers, deepened cuts), so that every mesh size "
+        "starts from the packing's porosity (meshing.volume)")
     min_elements_across: float = spec(
         "the smallest grain must be at least this many elements across", "-", min=1.0)
     processes: int = spec("worker processes meshing grains in parallel", min=1, max=256)

@@ -27,6 +27,7 @@ from .gmsh_grain import (ACCEPTABLE_HEIGHT, FALLBACK_ALGORITHMS, GMSH_OPTIONS, P
                          mesh_piece)
 from .model import GrainMesh
 from .quality import tet_measures
+from .volume import restore_volumes
 from .topology import boundary_faces, morton_order, renumber_morton
 
 #: Bump when a change of this code changes the meshes it makes (invalidates the cache).
@@ -118,6 +119,7 @@ def cache_key(packing, cfg: MeshConfig) -> str:
         "algorithms": FALLBACK_ALGORITHMS, "acceptable_height": ACCEPTABLE_HEIGHT,
         "elements_per_box": cfg.elements_per_box, "sliver_fraction": cfg.sliver_fraction,
         "surface_size_factor": cfg.surface_size_factor, "box_length": repr(packing.box_length),
+        "preserve_volume": cfg.preserve_volume,
     }
     digest.update(json.dumps(settings, sort_keys=True).encode())
     digest.update(np.ascontiguousarray(packing.centers, dtype="<f8").tobytes())
@@ -246,6 +248,11 @@ def _raise_if_failed(error, job: int, body: int, pieces: list[Piece]) -> None:
 def _assemble(results, kept: list[Piece], dropped: list[Piece], packing,
               cfg: MeshConfig) -> GrainMesh:
     L = packing.box_length
+    faceted_volume = float(sum(tet_measures(n, t)["volume"].sum() for n, t, _ in results))
+    if cfg.preserve_volume:
+        moved, restored = restore_volumes([(n, t) for n, t, _ in results], kept, dropped,
+                                          packing.centers, packing.radii, L)
+        results = [(x, t, a) for x, (_, t, a) in zip(moved, results)]
     counts = np.array([len(n) for n, _, _ in results])
     offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
     nodes = np.concatenate([n for n, _, _ in results])
@@ -270,7 +277,10 @@ def _assemble(results, kept: list[Piece], dropped: list[Piece], packing,
 
     body_exact = np.array([p.volume for p in kept])
     body_mesh = np.bincount(tet_body, weights=volumes, minlength=len(kept))
-    body_error = body_mesh / body_exact - 1.0
+    # Against what the body should hold: its target when the volume is preserved (its
+    # sphere's solid, slivers and deepened cuts included), else its exact piece.
+    body_error = body_mesh / (restored["target_volume"] if cfg.preserve_volume
+                              else body_exact) - 1.0
     exact_total = float(body_exact.sum())
     mesh_total = float(volumes.sum())
     dropped_volume = float(sum(p.cube_volume for p in dropped))
@@ -297,6 +307,10 @@ def _assemble(results, kept: list[Piece], dropped: list[Piece], packing,
         "trimmed_pieces": sum(1 for p in kept if p.trimmed),
         "trimmed_volume": trimmed_volume,
         "trimmed_fraction": trimmed_volume / packing.solid_volume,
+        "faceted_volume": faceted_volume,
+        "restored_volume": mesh_total - faceted_volume,
+        "largest_surface_move": float(restored["surface_move"].max()) if cfg.preserve_volume
+        else 0.0,
         "settings": {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
                      if f.name not in ("processes", "cache", "cache_dir")},
     }
@@ -315,8 +329,9 @@ def quality_summary(q: dict) -> str:
     """One line of the quality report for the CLI and logs."""
     height = q["smallest_element_height"]
     return (f"{q['bodies']} bodies ({q['spheres']} grains), {q['elements']} tets, "
-            f"{q['nodes']} nodes; volume error {q['total_volume_error']:+.2%} "
-            f"(worst body {q['worst_body_volume_error']:+.2%}); radius ratio >= "
+            f"{q['nodes']} nodes; solid volume {q['solid_volume_error']:+.2%} against the "
+            f"packing's{_restored(q)} (worst body {q['worst_body_volume_error']:+.2%}); "
+            f"radius ratio >= "
             f"{q['worst_radius_ratio']:.3f}; dihedral {q['min_dihedral_angle']:.1f}-"
             f"{q['max_dihedral_angle']:.1f} deg; smallest height "
             f"{height:.3g} m ({height / q['element_size']:.2f} h); "
@@ -325,3 +340,11 @@ def quality_summary(q: dict) -> str:
             f"{q['dropped_slivers']} slivers dropped ({q['dropped_sliver_fraction']:.2e} of the "
             f"solid volume), {q['trimmed_pieces']} near-tangent cuts deepened "
             f"({q['trimmed_fraction']:.2e})")
+
+
+def _restored(q: dict) -> str:
+    if not q.get("restored_volume"):
+        return ""
+    faceted = q["faceted_volume"] / q["packing_solid_volume"] - 1.0
+    return (f", {faceted:+.2%} as meshed, restored by surface moves up to "
+            f"{q['largest_surface_move'] / q['element_size']:.3f} h")

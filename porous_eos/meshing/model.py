@@ -24,6 +24,7 @@ QUALITY_UNITS = {
     "fallback_bodies": "1",
     "dropped_slivers": "1", "dropped_sliver_volume": "m^3", "dropped_sliver_fraction": "1",
     "trimmed_pieces": "1", "trimmed_volume": "m^3", "trimmed_fraction": "1",
+    "faceted_volume": "m^3", "restored_volume": "m^3", "largest_surface_move": "m",
 }
 
 #: (name, units) of the array datasets of the ``/mesh`` group.

@@ -77,13 +77,14 @@ def check_realizations(cfg, n: int) -> None:
                           "which need at least one unloading branch")
 
 
-def common_peaks(cfg, seeds, runner) -> tuple[list[float], Outcome]:
+def common_peaks(cfg, seeds, runner, study: str = "realizations") -> tuple[list[float],
+                                                                         Outcome]:
     """Peak densities every realization can unload from (see the module docstring)."""
     if cfg.simulation.rho_max:
         return sorted(float(r) for r in cfg.simulation.rho_max), Outcome()
     tasks = [Task(f"pack/seed={s}", cfg.replace({"packing": {"seed": s}}).to_dict(), "pack")
              for s in seeds]
-    packed = runner.run(tasks, desc="study realizations: packings")
+    packed = runner.run(tasks, desc=f"study {study}: packings")
     densities = [r["summary"]["initial_density"] for r in packed.results.values()]
     if not densities:
         return [], packed

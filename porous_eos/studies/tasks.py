@@ -102,6 +102,8 @@ def run_build(cfg, workdir: Path) -> dict:
         result = build(cfg, workdir / "build.h5", log=_quiet)
     summary = {k: float(v) for k, v in result.summary.items() if isinstance(v, (int, float))}
     summary.update(_packing_summary(result.packing, cfg.material.density))
+    summary.update(n_tets=int(result.mesh.n_tets),
+                   mesh_initial_density=float(result.branches.loading.density[0]))
     return {"branches": result.branches, "tables": result.tables, "packing": result.packing,
             "summary": summary}
 

@@ -1,0 +1,325 @@
+"""Mesh convergence (``porous-eos study mesh``): one packing meshed at several element sizes,
+a whole build at each, and the finest build's tables with their discretization error.
+
+Cases
+    The same packing (the config's seed) at ``mesh.elements_per_box`` = each of the sizes, every
+    case unloading from the same peak densities (given by ``simulation.rho_max``, or spread
+    evenly from the packing's initial density to the target, as one build spreads them). With
+    ``mesh.preserve_volume`` (the default) every size starts from the packing's density; the
+    study reports the initial density of each, so a faceted run shows what faceting adds.
+
+Error
+    Each case's *fitted tables* are evaluated where the finest case's tables are (the loading
+    pressure on its density grid, c(rho) on its curve grid, the unloading surface on its grid)
+    and extrapolated point by point with one order per table (:mod:`.richardson`: the observed
+    order from the finest three sizes where they are in the asymptotic range, else the assumed
+    order 1 with a safety factor 3). The output is an EOS file of the finest case's tables with
+    ``/table/*/discretization_error`` (the band around each value), which ``export`` prints, and
+    a ``/study`` group::
+
+        /study                attrs study = "mesh", elements_per_box (JSON), rho_max (JSON),
+                              complete, missing (JSON), package_version
+        /study/cases/<k>      attrs elements_per_box, element_size (m), n_tets,
+                              initial_density (kg/m^3), faceted_initial_density (kg/m^3),
+                              wall_time_s; loading_density (kg/m^3), loading_pressure (Pa)
+                              (fitted, simulated range), sound_speed_rho_max (kg/m^3),
+                              sound_speed_c (m/s), sound_speed_c_error (m/s)
+        /study/loading        density (kg/m^3); pressure (n_sizes, n) Pa, element_size (m),
+                              extrapolated (Pa), error (Pa), monotone (0/1); attrs order,
+                              observed_order, safety (1), asymptotic (0/1)
+        /study/sound_speed    rho_max (kg/m^3); c (n_sizes, n) m/s, and the same
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..errors import ConfigError
+from ..io import atomic_path, write_dataset
+from ..plots import MPA
+from ..quantity import Quantity
+from .execute import Outcome, Task
+from .inputs import StudyReport
+from .realizations import common_peaks
+from .richardson import extrapolate
+
+#: the figure's relative-difference panel starts where the extrapolated pressure passes this (Pa)
+RELATIVE_PANEL_FLOOR = 1.0e6
+
+#: the loading figures of the report: this many densities from 3 % above the initial density
+REPORT_DENSITIES = 6
+
+
+def check_sizes(sizes: list[int]) -> None:
+    if len(sizes) < 2:
+        raise ConfigError(f"--elements-per-box: {','.join(map(str, sizes))} gives "
+                          f"{len(sizes)} size; a mesh study needs at least two (three for the "
+                          "observed order)")
+
+
+def mesh_tasks(cfg, sizes, peaks) -> list[Task]:
+    return [Task(f"mesh/elements_per_box={n}", cfg.replace({
+        "mesh": {"elements_per_box": int(n)},
+        "simulation": {"rho_max": peaks}}).to_dict(), "build") for n in sizes]
+
+
+def discretization(tables_by_size: dict, box_length: float) -> dict:
+    """Richardson extrapolation of every table where the finest case's tables are.
+
+    ``tables_by_size``: {elements_per_box: EosTables}. Returns {"fine": the finest tables,
+    "h": element sizes (finest first), "loading"/"sound_speed"/"unloading"/"peaks": the
+    :func:`~.richardson.extrapolate` dicts (with "values", one row per size, finest first)}.
+    """
+    sizes = sorted(tables_by_size, reverse=True)
+    fine = tables_by_size[sizes[0]]
+    h = np.array([box_length / n for n in sizes])
+    tables = [tables_by_size[n] for n in sizes]
+    rho, rho_max = fine.surface_density[None, :], fine.surface_rho_max[:, None]
+    values = {
+        "loading": np.array([t.loading_pressure_at(fine.loading_density) for t in tables]),
+        "sound_speed": np.array([t.sound_speed_at(fine.c_curve_density) for t in tables]),
+        "unloading": np.array([t.unloading_pressure(rho, rho_max) for t in tables]),
+        "peaks": np.array([t.sound_speed_at(fine.sound_speed_rho_max) for t in tables]),
+    }
+    out = {"fine": fine, "h": h, "sizes": sizes}
+    for key, v in values.items():
+        out[key] = dict(extrapolate(h, v, _norm_scale(key, fine)), values=v)
+    return out
+
+
+def _norm_scale(key: str, fine):
+    """What divides each point's differences in the order's norms: the finest value (floored at
+    5 % of its largest, as the knot errors), over the simulated densities only."""
+    from ..knots import KNOT_ERROR_FLOOR
+
+    def floored(values):
+        values = np.abs(values)
+        return np.maximum(values, KNOT_ERROR_FLOOR * float(values.max()))
+
+    simulated = fine.last_simulated_density * (1 + 1e-12)
+    if key == "loading":
+        return np.where(fine.loading_density <= simulated, floored(fine.loading_pressure),
+                        np.inf)
+    if key == "sound_speed":
+        inside = (fine.c_curve_density >= fine.sound_speed_rho_max.min()) & \
+                 (fine.c_curve_density <= fine.sound_speed_rho_max.max())
+        return np.where(inside, floored(fine.c_curve_c), np.inf)
+    if key == "unloading":
+        return np.broadcast_to(floored(fine.surface_pressure), fine.surface_pressure.shape)
+    return floored(fine.sound_speed_c)
+
+
+def with_discretization_error(fine, result: dict):
+    """The finest tables with their discretization error and its summary in /quality."""
+    loading, peaks = result["loading"], result["peaks"]
+    keep = fine.loading_density <= fine.last_simulated_density * (1 + 1e-12)
+    scale = np.maximum(fine.loading_pressure, 0.05 * float(fine.loading_pressure.max()))
+    quality = {
+        "discretization_sizes": Quantity(len(result["h"]), "1"),
+        "discretization_finest_element_size": Quantity(float(result["h"][0]), "m"),
+        "discretization_next_element_size": Quantity(float(result["h"][1]), "m"),
+        "discretization_loading_largest_relative_error": Quantity(
+            float(np.max((loading["error"] / scale)[keep])), "1"),
+        "discretization_loading_order": Quantity(loading["order"], "1"),
+        "discretization_loading_asymptotic": Quantity(int(loading["asymptotic"]), "1"),
+        "discretization_loading_monotone_fraction": Quantity(
+            float(np.mean(loading["monotone"][keep])), "1"),
+        "discretization_sound_speed_order": Quantity(peaks["order"], "1"),
+        "discretization_sound_speed_asymptotic": Quantity(int(peaks["asymptotic"]), "1"),
+        "discretization_sound_speed_largest_relative_error": Quantity(
+            float(np.max(peaks["error"] / fine.sound_speed_c)) if len(peaks["error"]) else
+            float("nan"), "1"),
+    }
+    return dataclasses.replace(fine, discretization_error={
+        key: result[key]["error"] for key in ("loading", "sound_speed", "unloading")},
+        quality={**fine.quality, **quality})
+
+
+def run_mesh_study(cfg, sizes: list[int], runner, out, log=print, figure=None) -> StudyReport:
+    """Build at each mesh size (in parallel), write the EOS file ``out`` and its figure."""
+    check_sizes(sizes)
+    out = Path(out)
+    figure = Path(figure) if figure else out.with_suffix(".png")
+    peaks, packed = common_peaks(cfg, [cfg.packing.seed], runner, "mesh")
+    tasks = mesh_tasks(cfg, sizes, peaks) if peaks else []
+    outcome = runner.run(tasks, desc="study mesh") if tasks else Outcome()
+    outcome.failures = {**packed.failures, **outcome.failures}
+    outcome.computed += packed.computed
+    outcome.cached += packed.cached
+    done = {n: outcome.results[t.name] for n, t in zip(sizes, tasks)
+            if t.name in outcome.results}
+    lines = outcome.missing_lines()
+    if len(done) < 2:
+        return StudyReport(None, None, outcome, lines + [
+            f"study mesh: {len(done)} size(s) finished; an error estimate needs two; nothing "
+            "written"])
+    box_length = next(iter(done.values()))["packing"].box_length
+    result = discretization({n: r["tables"] for n, r in done.items()}, box_length)
+    fine_cfg = cfg.replace({"mesh": {"elements_per_box": int(result["sizes"][0])},
+                            "simulation": {"rho_max": peaks}})
+    tables = with_discretization_error(result["fine"], result)
+    write_mesh_study_file(out, fine_cfg, done, result, tables, outcome)
+    plot_mesh_study(figure, done, result, cfg)
+    return StudyReport(out, figure, outcome, report_lines(done, result, tables) + lines)
+
+
+def report_lines(done: dict, result: dict, tables) -> list[str]:
+    lines = []
+    for n in result["sizes"]:
+        s = done[n]["summary"]
+        lines.append(f"L/{n}: {int(s.get('n_tets', 0))} tets, initial density "
+                     f"{s['mesh_initial_density']:.1f} kg/m^3 (packing "
+                     f"{s['initial_density']:.1f}), {done[n]['wall_time_s']:.0f} s")
+    fine = result["fine"]
+    rho0 = fine.initial_density
+    top = fine.last_simulated_density
+    rho = np.linspace(rho0 * 1.03, top, REPORT_DENSITIES)
+    idx = [int(np.argmin(np.abs(fine.loading_density - r))) for r in rho]
+    load = result["loading"]
+    lines.append("loading P (MPa) at " + ", ".join(
+        f"{fine.loading_density[i]:.0f}" for i in idx) + " kg/m^3:")
+    for k, n in enumerate(result["sizes"]):
+        lines.append(f"  L/{n}: " + ", ".join(f"{load['values'][k][i] / MPA:.4g}" for i in idx))
+    lines.append("  extrapolated: " + ", ".join(
+        f"{load['extrapolated'][i] / MPA:.4g}" for i in idx))
+    lines.append("  error of the finest: " + ", ".join(
+        f"±{load['error'][i] / MPA:.2g} ({load['error'][i] / load['fine'][i]:.0%})"
+        if load["fine"][i] > 0 else f"±{load['error'][i] / MPA:.2g}" for i in idx))
+    lines.append("  " + _order_text(load))
+    peaks = result["peaks"]
+    if len(fine.sound_speed_rho_max):
+        lines.append("c(rho_max) (m/s) at " + ", ".join(
+            f"{r:.0f}" for r in fine.sound_speed_rho_max) + " kg/m^3:")
+        for k, n in enumerate(result["sizes"]):
+            lines.append(f"  L/{n}: " + ", ".join(f"{c:.0f}" for c in peaks["values"][k]))
+        lines.append("  extrapolated: " + ", ".join(
+            f"{c:.0f} ± {e:.0f}" for c, e in zip(peaks["extrapolated"], peaks["error"])) +
+            "; fit error of the finest: " + ", ".join(
+                f"{e:.0f}" for e in fine.sound_speed_c_error))
+        lines.append("  " + _order_text(peaks))
+    q = tables.quality
+    lines.append(
+        f"finest mesh L/{result['sizes'][0]}: loading within "
+        f"{q['discretization_loading_largest_relative_error'].value:.1%} of the extrapolated "
+        f"curve (largest error band, where P > 5 % of its top; the sizes converge "
+        f"monotonically over {q['discretization_loading_monotone_fraction'].value:.0%} of the "
+        f"simulated range), c within "
+        f"{q['discretization_sound_speed_largest_relative_error'].value:.1%}")
+    return lines
+
+
+def _order_text(e: dict) -> str:
+    observed = e["observed_order"]
+    seen = "undefined" if not np.isfinite(observed) else f"{observed:.2f}"
+    if e["asymptotic"]:
+        return f"observed order {seen}: in the asymptotic range (Fs {e['safety']:g})"
+    return (f"observed order {seen}: not in the asymptotic range; order "
+            f"{e['order']:g} assumed, Fs {e['safety']:g}")
+
+
+def write_mesh_study_file(out: Path, cfg, done: dict, result: dict, tables, outcome) -> None:
+    from .. import __version__
+    from ..table import write_eos_file
+
+    fine = done[result["sizes"][0]]
+    with atomic_path(out) as tmp:
+        write_eos_file(tmp, config=cfg, packing=fine["packing"],
+                       mesh_summary={"note": f"the finest of a mesh study, L/"
+                                     f"{result['sizes'][0]}",
+                                     "elements_per_box": int(result["sizes"][0]),
+                                     "n_tets": int(fine["summary"].get("n_tets", 0))},
+                       branches=fine["branches"], tables=tables)
+        with h5py.File(tmp, "r+") as f:
+            g = f.create_group("study")
+            g.attrs["study"] = "mesh"
+            g.attrs["elements_per_box"] = json.dumps([int(n) for n in result["sizes"]])
+            g.attrs["rho_max"] = json.dumps(list(cfg.simulation.rho_max))
+            g.attrs["complete"] = int(outcome.complete)
+            g.attrs["missing"] = json.dumps(outcome.missing_lines())
+            g.attrs["package_version"] = __version__
+            cases = g.create_group("cases")
+            for k, n in enumerate(result["sizes"]):
+                r, t = done[n], done[n]["tables"]
+                c = cases.create_group(str(k))
+                s = r["summary"]
+                for name, value, units in (
+                        ("elements_per_box", int(n), "1"),
+                        ("element_size", float(result["h"][k]), "m"),
+                        ("n_tets", int(s.get("n_tets", 0)), "1"),
+                        ("initial_density", float(s["mesh_initial_density"]), "kg/m^3"),
+                        ("packing_initial_density", float(s["initial_density"]), "kg/m^3"),
+                        ("wall_time_s", float(r["wall_time_s"]), "s")):
+                    c.attrs[name] = value
+                    c.attrs[f"{name}_units"] = units
+                keep = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
+                write_dataset(c, "loading_density", t.loading_density[keep], "kg/m^3")
+                write_dataset(c, "loading_pressure", t.loading_pressure[keep], "Pa")
+                write_dataset(c, "sound_speed_rho_max", t.sound_speed_rho_max, "kg/m^3")
+                write_dataset(c, "sound_speed_c", t.sound_speed_c, "m/s")
+                write_dataset(c, "sound_speed_c_error", t.sound_speed_c_error, "m/s")
+            f_fine = result["fine"]
+            for name, x_name, x, units, key in (
+                    ("loading", "density", f_fine.loading_density, "Pa", "loading"),
+                    ("sound_speed", "rho_max", f_fine.sound_speed_rho_max, "m/s", "peaks")):
+                e = result[key]
+                s = g.create_group(name)
+                write_dataset(s, x_name, x, "kg/m^3")
+                write_dataset(s, "pressure" if name == "loading" else "c", e["values"], units)
+                write_dataset(s, "element_size", result["h"], "m")
+                write_dataset(s, "extrapolated", e["extrapolated"], units)
+                write_dataset(s, "error", e["error"], units)
+                write_dataset(s, "monotone", e["monotone"].astype(np.int8), "1")
+                for attr in ("order", "observed_order", "safety"):
+                    s.attrs[attr] = float(e[attr])
+                    s.attrs[f"{attr}_units"] = "1"
+                s.attrs["asymptotic"] = int(e["asymptotic"])
+
+
+def plot_mesh_study(path: Path, done: dict, result: dict, cfg) -> Path:
+    """Loading curves and c(rho_max) per mesh size, the extrapolated values with the finest
+    mesh's error band, and each size's difference from the extrapolated curve."""
+    from ..plots import finish_figure  # selects the Agg backend first
+    import matplotlib.pyplot as plt
+
+    fine = result["fine"]
+    keep = fine.loading_density <= fine.last_simulated_density * (1 + 1e-12)
+    rho = fine.loading_density[keep]
+    load = result["loading"]
+    fig, (ax, dev, cax) = plt.subplots(3, 1, figsize=(7, 10), sharex=True,
+                                       gridspec_kw={"height_ratios": [2, 1, 1.4]})
+    ext = load["extrapolated"][keep]
+    for k, n in enumerate(result["sizes"]):
+        t = done[n]["tables"]
+        tk = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
+        ax.plot(t.loading_density[tk], t.loading_pressure[tk] / MPA, "-", color=f"C{k}",
+                lw=1.0, label=f"L/{n}")
+        big = ext > RELATIVE_PANEL_FLOOR
+        dev.plot(rho[big], 100 * (load["values"][k][keep][big] - ext[big]) / ext[big], "-",
+                 color=f"C{k}", lw=1.0, label=f"L/{n}")
+        cax.errorbar(t.sound_speed_rho_max, t.sound_speed_c, yerr=t.sound_speed_c_error,
+                     fmt="o-", ms=3, color=f"C{k}", lw=0.8, capsize=2, label=f"L/{n}")
+    err = load["error"][keep]
+    ax.fill_between(rho, (ext - err) / MPA, (ext + err) / MPA, color="k", alpha=0.15,
+                    label="extrapolated ± finest's error band")
+    ax.plot(rho, ext / MPA, "--", color="k", lw=1.2, label="extrapolated (h → 0)")
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=max(1e-3, 0.5 * float(ext[ext > 0].min()) / MPA))
+    dev.axhline(0.0, color="k", lw=0.8)
+    dev.set_ylabel(f"against extrapolated (%)\nwhere P > {RELATIVE_PANEL_FLOOR / MPA:g} MPa",
+                   fontsize=8)
+    dev.grid(alpha=0.3)
+    peaks = result["peaks"]
+    cax.errorbar(fine.sound_speed_rho_max, peaks["extrapolated"], yerr=peaks["error"], fmt="s",
+                 color="k", ms=4, capsize=3, label="extrapolated ± finest's error band")
+    cax.set_xlabel("density ρ, ρmax (kg/m$^3$)")
+    cax.set_ylabel("c(ρmax) (m/s)")
+    cax.grid(alpha=0.3)
+    cax.legend(fontsize=7)
+    return finish_figure(fig, ax, "", "pressure P (MPa)",
+                         f"Mesh convergence, {len(result['sizes'])} sizes, seed "
+                         f"{cfg.packing.seed}", path, legend_loc="upper left")
