@@ -34,7 +34,8 @@ def work_folder(out: Path) -> Path:
 
 def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
           keep_work: bool = False, snapshot_dir: str | Path | None = None,
-          log=print, size_check: bool = True, scheduler: str | None = None) -> BuildResult:
+          log=print, size_check: bool = True, scheduler: str | None = None,
+          estimate_error: bool = False) -> BuildResult:
     """Run the whole pipeline for ``cfg``, write the EOS file ``out`` (atomically) and return
     what it holds (:class:`BuildResult`).
 
@@ -46,7 +47,10 @@ def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
     refused); SIGINT or SIGTERM stop it at the simulation's next checkpoint with
     :class:`~porous_eos.errors.Interrupted` (porous_eos.simulate.interrupt); a simulation that
     fails raises SimulationError and no EOS file is written. ``scheduler``: a Dask scheduler
-    address whose workers run the unloading branches after the loading (simulate/cluster.py)."""
+    address whose workers run the unloading branches after the loading (simulate/cluster.py).
+    ``estimate_error``: first build the same packing on a coarser mesh (h times
+    :data:`ESTIMATE_ERROR_RATIO`, in the work folder, resumable) and store the tables'
+    discretization error from the two (porous_eos.discretization)."""
     from .simulate import interrupt
     from .simulate.workfolder import holds_work, locked
 
@@ -65,15 +69,50 @@ def build(cfg, out: str | Path, *, resume: bool = False, progress: bool = False,
                             "continue it with --resume, or delete the folder to start again")
         interrupt.stage("starting the build")
         try:
+            coarse = _coarse_tables(cfg, work, resume=resume, progress=progress, log=log,
+                                    scheduler=scheduler) if estimate_error else None
             return _build(cfg, out, work, resume=resume, progress=progress,
                           keep_work=keep_work, snapshot_dir=snapshot_dir, log=log,
-                          scheduler=scheduler)
+                          scheduler=scheduler, coarse=coarse)
         except Interrupted as exc:
             raise Interrupted(exc.signum, exc.where, str(work)) from None
 
 
+#: ``build --estimate-error`` builds the coarser mesh at h times this (L/n -> L/round(n/1.5)):
+#: about a fifth of the build's cost, and a ratio at which the two differ well above the fit
+ESTIMATE_ERROR_RATIO = 1.5
+
+
+def coarse_elements_per_box(n: int) -> int:
+    return max(4, int(round(n / ESTIMATE_ERROR_RATIO)))
+
+
+def _coarse_tables(cfg, work: Path, *, resume: bool, progress: bool, log, scheduler):
+    """(elements_per_box, EosTables) of the coarser build of ``build --estimate-error``: built
+    in the work folder (``coarse.h5``, kept with it, reused on --resume)."""
+    from .errors import MeshError
+    from .table import read_eos_file
+
+    n = coarse_elements_per_box(cfg.mesh.elements_per_box)
+    path = work / f"coarse_{n}.h5"
+    if resume and path.exists():
+        log(f"estimate-error: reusing the coarser build {path}")
+        return n, read_eos_file(path).tables
+    log(f"estimate-error: building the same packing at h = L/{n} first (the coarser mesh "
+        f"of the error estimate)")
+    coarse_cfg = cfg.replace({"mesh": {"elements_per_box": n}})
+    try:
+        result = build(coarse_cfg, path, resume=resume, progress=progress, log=log,
+                       size_check=False, scheduler=scheduler)
+    except MeshError as exc:
+        raise MeshError(f"build --estimate-error: the coarser mesh L/{n} cannot be made "
+                        f"({exc}); use a finer mesh.elements_per_box or leave the estimate "
+                        "out") from None
+    return n, result.tables
+
+
 def _build(cfg, out: Path, work: Path, *, resume: bool, progress: bool, keep_work: bool,
-           snapshot_dir, log, scheduler=None) -> BuildResult:
+           snapshot_dir, log, scheduler=None, coarse=None) -> BuildResult:
     from .fit import fit_branches
     from .kernel_cache import compile_notice
     from .meshing import mesh_packing
@@ -120,6 +159,8 @@ def _build(cfg, out: Path, work: Path, *, resume: bool, progress: bool, keep_wor
         log(f"warning: {reason}; the branch is left out of c(ρmax)")
     if branches.triaxial:
         tables = _with_strength(tables, branches.triaxial, cfg, log)
+    if coarse is not None:
+        tables = _with_error_estimate(tables, coarse, cfg, packing.box_length, log)
     timings["fit_s"] = time.perf_counter() - t0
 
     energy_error = max([branches.loading.energy_balance_error()] +
@@ -139,7 +180,8 @@ def _build(cfg, out: Path, work: Path, *, resume: bool, progress: bool, keep_wor
     quality["peak_memory_bytes"] = Quantity(peak_memory_bytes(), "B")
     if branches.triaxial:
         quality.update(_triaxial_quality(branches.triaxial, log))
-    fit_errors = {k: q.value for k, q in tables.quality.items() if k != "energy_balance_error"}
+    fit_errors = {k: q.value for k, q in tables.quality.items()
+                  if k != "energy_balance_error" and not k.startswith("discretization_")}
     tables = dataclasses.replace(tables, quality={**tables.quality, **quality})
     # a signal now lets the file and the clean-up finish: the build is done
     with interrupt.deferred():
@@ -159,6 +201,22 @@ def _build(cfg, out: Path, work: Path, *, resume: bool, progress: bool, keep_wor
         **timings,
     }
     return BuildResult(out, packing, mesh, branches, tables, summary)
+
+
+def _with_error_estimate(tables, coarse, cfg, box_length: float, log):
+    from .discretization import discretization, with_discretization_error
+
+    n_coarse, coarse_tables = coarse
+    result = discretization({cfg.mesh.elements_per_box: tables, n_coarse: coarse_tables},
+                            box_length)
+    tables = with_discretization_error(tables, result)
+    q = tables.quality
+    log(f"estimate-error: L/{cfg.mesh.elements_per_box} against L/{n_coarse} (order 1 "
+        f"assumed, Fs 3): loading within "
+        f"{q['discretization_loading_largest_relative_error'].value:.1%}, c within "
+        f"{q['discretization_sound_speed_largest_relative_error'].value:.1%} of the "
+        f"extrapolated tables (/table/*/discretization_error)")
+    return tables
 
 
 def _with_strength(tables, tests, cfg, log):

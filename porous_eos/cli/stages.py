@@ -190,9 +190,14 @@ def simulate_cmd(packing_file, preset, config_file, seed, resume, strength, stra
               help="Dask scheduler (tcp://host:8786) whose workers run the unloading branches "
                    "after the loading; default: the config file's studies.scheduler, else "
                    "this machine.")
+@click.option("--estimate-error", is_flag=True,
+              help="Also build the same packing at h x 1.5 first (about +20 % time) and store "
+                   "the tables' discretization error (/table/*/discretization_error); "
+                   "`porous-eos study mesh` gives it from three or more sizes.")
 @size_check_option
 def build_cmd(preset, config_file, seed, resume, strength, strain_rate, mode, rho_max, grains,
-              elements_per_box, keep_work, out, progress, scheduler, no_size_check):
+              elements_per_box, keep_work, out, progress, scheduler, estimate_error,
+              no_size_check):
     """pack -> mesh -> simulate -> fit: one EOS file OUT, ready for `porous-eos export`."""
     from ..pipeline import build
     from ..studies.execute import check_scheduler_address
@@ -207,7 +212,8 @@ def build_cmd(preset, config_file, seed, resume, strength, strain_rate, mode, rh
     elif studies.get("scheduler"):
         scheduler = check_scheduler_address(studies["scheduler"], "studies.scheduler")
     result = build(cfg, out, resume=resume, progress=progress, keep_work=keep_work,
-                   log=click.echo, size_check=not no_size_check, scheduler=scheduler)
+                   log=click.echo, size_check=not no_size_check, scheduler=scheduler,
+                   estimate_error=estimate_error)
     s = result.summary
     click.echo(
         f"initial density {s['initial_density_kg_m3']:.1f} kg/m^3 (porosity {s['porosity']:.4f}); "

@@ -15,11 +15,11 @@ is not monotone or has more points than the format allows, with one line, and wr
 from . import autodyn, csv_table, hdf5, lsdyna  # noqa: F401  (built-ins register on import)
 from . import openradioss  # noqa: F401  (OpenRadioss LAW133 + COMPACTION_TAB deck)
 from . import openradioss_law75, porous_params  # noqa: F401  (the porous-model fits)
-from ._header import header_lines, spread_lines
+from ._header import discretization_lines, header_lines, spread_lines
 from ._registry import (ENTRY_POINT_GROUP, Exporter, ExportError, available, broken,
                         check_points, check_tables, export, get_exporter, register,
                         unit_system)
 
 __all__ = ["ENTRY_POINT_GROUP", "Exporter", "ExportError", "available", "broken",
            "check_points", "check_tables", "export", "get_exporter", "header_lines", "register",
-           "spread_lines", "unit_system"]
+           "spread_lines", "discretization_lines", "unit_system"]

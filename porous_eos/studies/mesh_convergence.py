@@ -11,7 +11,7 @@ Cases
 Error
     Each case's *fitted tables* are evaluated where the finest case's tables are (the loading
     pressure on its density grid, c(rho) on its curve grid, the unloading surface on its grid)
-    and extrapolated point by point with one order per table (:mod:`.richardson`: the observed
+    and extrapolated point by point with one order per table (:mod:`porous_eos.discretization`: the observed
     order from the finest three sizes where they are in the asymptotic range, else the assumed
     order 1 with a safety factor 3). The output is an EOS file of the finest case's tables with
     ``/table/*/discretization_error`` (the band around each value), which ``export`` prints, and
@@ -32,21 +32,19 @@ Error
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
 import h5py
 import numpy as np
 
+from ..discretization import discretization, with_discretization_error
 from ..errors import ConfigError
 from ..io import atomic_path, write_dataset
 from ..plots import MPA
-from ..quantity import Quantity
 from .execute import Outcome, Task
 from .inputs import StudyReport
 from .realizations import common_peaks
-from .richardson import extrapolate
 
 #: the figure's relative-difference panel starts where the extrapolated pressure passes this (Pa)
 RELATIVE_PANEL_FLOOR = 1.0e6
@@ -66,78 +64,6 @@ def mesh_tasks(cfg, sizes, peaks) -> list[Task]:
     return [Task(f"mesh/elements_per_box={n}", cfg.replace({
         "mesh": {"elements_per_box": int(n)},
         "simulation": {"rho_max": peaks}}).to_dict(), "build") for n in sizes]
-
-
-def discretization(tables_by_size: dict, box_length: float) -> dict:
-    """Richardson extrapolation of every table where the finest case's tables are.
-
-    ``tables_by_size``: {elements_per_box: EosTables}. Returns {"fine": the finest tables,
-    "h": element sizes (finest first), "loading"/"sound_speed"/"unloading"/"peaks": the
-    :func:`~.richardson.extrapolate` dicts (with "values", one row per size, finest first)}.
-    """
-    sizes = sorted(tables_by_size, reverse=True)
-    fine = tables_by_size[sizes[0]]
-    h = np.array([box_length / n for n in sizes])
-    tables = [tables_by_size[n] for n in sizes]
-    rho, rho_max = fine.surface_density[None, :], fine.surface_rho_max[:, None]
-    values = {
-        "loading": np.array([t.loading_pressure_at(fine.loading_density) for t in tables]),
-        "sound_speed": np.array([t.sound_speed_at(fine.c_curve_density) for t in tables]),
-        "unloading": np.array([t.unloading_pressure(rho, rho_max) for t in tables]),
-        "peaks": np.array([t.sound_speed_at(fine.sound_speed_rho_max) for t in tables]),
-    }
-    out = {"fine": fine, "h": h, "sizes": sizes}
-    for key, v in values.items():
-        out[key] = dict(extrapolate(h, v, _norm_scale(key, fine)), values=v)
-    return out
-
-
-def _norm_scale(key: str, fine):
-    """What divides each point's differences in the order's norms: the finest value (floored at
-    5 % of its largest, as the knot errors), over the simulated densities only."""
-    from ..knots import KNOT_ERROR_FLOOR
-
-    def floored(values):
-        values = np.abs(values)
-        return np.maximum(values, KNOT_ERROR_FLOOR * float(values.max()))
-
-    simulated = fine.last_simulated_density * (1 + 1e-12)
-    if key == "loading":
-        return np.where(fine.loading_density <= simulated, floored(fine.loading_pressure),
-                        np.inf)
-    if key == "sound_speed":
-        inside = (fine.c_curve_density >= fine.sound_speed_rho_max.min()) & \
-                 (fine.c_curve_density <= fine.sound_speed_rho_max.max())
-        return np.where(inside, floored(fine.c_curve_c), np.inf)
-    if key == "unloading":
-        return np.broadcast_to(floored(fine.surface_pressure), fine.surface_pressure.shape)
-    return floored(fine.sound_speed_c)
-
-
-def with_discretization_error(fine, result: dict):
-    """The finest tables with their discretization error and its summary in /quality."""
-    loading, peaks = result["loading"], result["peaks"]
-    keep = fine.loading_density <= fine.last_simulated_density * (1 + 1e-12)
-    scale = np.maximum(fine.loading_pressure, 0.05 * float(fine.loading_pressure.max()))
-    quality = {
-        "discretization_sizes": Quantity(len(result["h"]), "1"),
-        "discretization_finest_element_size": Quantity(float(result["h"][0]), "m"),
-        "discretization_next_element_size": Quantity(float(result["h"][1]), "m"),
-        "discretization_loading_largest_relative_error": Quantity(
-            float(np.max((loading["error"] / scale)[keep])), "1"),
-        "discretization_loading_order": Quantity(loading["order"], "1"),
-        "discretization_loading_asymptotic": Quantity(int(loading["asymptotic"]), "1"),
-        "discretization_loading_monotone_fraction": Quantity(
-            float(np.mean(loading["monotone"][keep])), "1"),
-        "discretization_sound_speed_order": Quantity(peaks["order"], "1"),
-        "discretization_sound_speed_asymptotic": Quantity(int(peaks["asymptotic"]), "1"),
-        "discretization_sound_speed_largest_relative_error": Quantity(
-            float(np.max(peaks["error"] / fine.sound_speed_c)) if len(peaks["error"]) else
-            float("nan"), "1"),
-    }
-    return dataclasses.replace(fine, discretization_error={
-        key: result[key]["error"] for key in ("loading", "sound_speed", "unloading")},
-        quality={**fine.quality, **quality})
 
 
 def run_mesh_study(cfg, sizes: list[int], runner, out, log=print, figure=None) -> StudyReport:

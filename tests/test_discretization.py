@@ -1,0 +1,223 @@
+"""The discretization error: Richardson extrapolation against curves whose limit and order are
+known, the EOS file's /table/*/discretization_error and the exporters' comment line, and the
+mesh study and ``build --estimate-error`` on a TINY model (12 grains; see test_studies.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from porous_eos import exporters
+from porous_eos.branches import synthetic_branches
+from porous_eos.cli import cli
+from porous_eos.config import load_config
+from porous_eos.discretization import (ASSUMED_ORDER, SAFETY_ASSUMED, SAFETY_OBSERVED,
+                                       discretization, extrapolate, with_discretization_error)
+from porous_eos.errors import FileFormatError
+from porous_eos.exporters.units import SYSTEMS
+from porous_eos.fit import fit_branches
+from porous_eos.packing.model import Packing
+from porous_eos.table import read_eos_file, read_tables, write_eos_file
+
+#: the study's kind of sizes: L/12, L/16, L/24 (ratios 4/3 and 3/2, not constant)
+H = 1.0 / np.array([24.0, 16.0, 12.0])
+
+
+def known_curves(order, h=H, limit=None, slope=None):
+    """f(h) = limit + slope h^order at 50 points: the limit and the order are the truths."""
+    x = np.linspace(0.0, 1.0, 50)
+    limit = 3.0 + np.sin(3 * x) if limit is None else limit
+    slope = 20.0 * (x - 0.4) if slope is None else slope   # changes sign: the curves cross
+    return limit, np.array([limit + slope * hh ** order for hh in h])
+
+
+@pytest.mark.parametrize("order", [0.8, 1.0, 1.7, 2.0, 3.2])
+def test_extrapolation_recovers_the_limit_and_the_order_of_known_curves(order):
+    limit, f = known_curves(order)
+    e = extrapolate(H[::-1], f[::-1])            # any order of sizes
+    assert e["asymptotic"] and e["safety"] == SAFETY_OBSERVED
+    assert e["observed_order"] == pytest.approx(order, rel=1e-9)
+    np.testing.assert_allclose(e["extrapolated"], limit, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(e["fine"], f[0])
+    # The band is 1.25 times the true error of the finest curve, even where the two finest
+    # curves cross (slope 0 at x = 0.4 is the one point where every curve is exact).
+    true_error = np.abs(f[0] - limit)
+    np.testing.assert_allclose(e["error"], SAFETY_OBSERVED * true_error, rtol=1e-7,
+                               atol=1e-12)
+
+
+def test_the_band_stays_open_where_only_the_two_finest_curves_cross():
+    limit, f = known_curves(1.5)
+    f[1, 10] = f[0, 10]                 # the finest two agree by chance at one point
+    e = extrapolate(H, f)
+    assert e["asymptotic"]
+    p = e["order"]
+    r21, r32 = H[1] / H[0], H[2] / H[1]
+    # the fine difference estimated from the coarser pair: |f2 - f3| / r21^p (r21^p - 1) /
+    # (r32^p - 1), over (r21^p - 1)
+    expected = SAFETY_OBSERVED * abs(f[1, 10] - f[2, 10]) / ((r32 ** p - 1) * r21 ** p)
+    assert e["error"][10] == pytest.approx(expected, rel=1e-12) and expected > 0
+    assert not e["monotone"][10] and e["monotone"][:5].all()
+
+
+def test_two_sizes_assume_order_one_with_safety_three():
+    limit, f = known_curves(1.0, h=H[:2])
+    e = extrapolate(H[:2], f)
+    assert not e["asymptotic"] and np.isnan(e["observed_order"])
+    assert (e["order"], e["safety"]) == (ASSUMED_ORDER, SAFETY_ASSUMED)
+    r = H[1] / H[0]
+    np.testing.assert_allclose(e["error"], 3.0 * np.abs(f[0] - f[1]) / (r - 1.0), rtol=1e-12)
+    # the true order is 1 here, so the extrapolation is exact and the band 3x the error
+    np.testing.assert_allclose(e["extrapolated"], limit, atol=1e-9)
+
+
+def test_differences_that_grow_as_h_shrinks_are_not_in_the_asymptotic_range():
+    x = np.linspace(0, 1, 20)
+    f = np.array([1.0 + x * 8.0, 1.0 + x * 2.0, 1.0 + x * 1.0])   # finest differs most
+    e = extrapolate(H, f)
+    assert not e["asymptotic"] and np.isnan(e["observed_order"])
+    assert e["order"] == ASSUMED_ORDER and e["safety"] == SAFETY_ASSUMED
+
+
+def test_extrapolate_refuses_one_size_and_repeated_sizes():
+    with pytest.raises(ValueError):
+        extrapolate([0.1], [[1.0]])
+    with pytest.raises(ValueError):
+        extrapolate([0.1, 0.1], [[1.0], [2.0]])
+
+
+# ---- tables of several sizes, the EOS file, the exporters ----------------------------------
+
+def synthetic_tables(scale_pressure=1.0, scale_c=1.0):
+    cfg = load_config("draft")
+    t = fit_branches(synthetic_branches(points=400), cfg.fit)
+    return dataclasses.replace(
+        t, loading_pressure=t.loading_pressure * scale_pressure,
+        loading_knot_pressure=t.loading_knot_pressure * scale_pressure,
+        c_curve_c=t.c_curve_c * scale_c, c_knot_c=t.c_knot_c * scale_c,
+        sound_speed_c=t.sound_speed_c * scale_c, surface_pressure=t.surface_pressure)
+
+
+def test_tables_of_three_sizes_give_the_finest_with_its_error(tmp_path):
+    """Tables scaled as 1 + 0.5 (h/L)^2 per size: the loading error of the finest is known."""
+    box = 1.0e-3
+    sizes = (12, 16, 24)
+    by_size = {n: synthetic_tables(1.0 + 0.5 * (1.0 / n) ** 2 * 100, 1.0 - 0.2 / n)
+               for n in sizes}
+    result = discretization(by_size, box)
+    fine = by_size[24]
+    assert result["loading"]["observed_order"] == pytest.approx(2.0, rel=1e-6)
+    assert result["peaks"]["observed_order"] == pytest.approx(1.0, rel=1e-6)
+    tables = with_discretization_error(fine, result)
+    exact = fine.loading_pressure * (1 - 1 / (1.0 + 0.5 * 100 / 24 ** 2))
+    np.testing.assert_allclose(tables.discretization_error["loading"], 1.25 * exact,
+                               rtol=1e-6)
+    q = tables.quality
+    assert q["discretization_finest_element_size"].value == pytest.approx(box / 24)
+    assert q["discretization_loading_asymptotic"].value == 1
+    assert q["discretization_loading_largest_relative_error"].value == pytest.approx(
+        1.25 * (0.5 * 100 / 24 ** 2) / (1.0 + 0.5 * 100 / 24 ** 2), rel=1e-6)
+
+    packing = Packing(centers=[[0.1, 0.1, 0.1]], radii=[0.1], box_length=1.0, seed=1)
+    path = write_eos_file(tmp_path / "d.h5", config=load_config("draft"), packing=packing,
+                          mesh_summary={"n_tets": 1}, branches=synthetic_branches(points=400),
+                          tables=tables)
+    again = read_tables(path)
+    for key, values in tables.discretization_error.items():
+        np.testing.assert_array_equal(again.discretization_error[key], values)
+    with h5py.File(path) as f:
+        d = f["table/loading/discretization_error"]
+        assert d.attrs["units"] == "Pa" and d.attrs["of"] == "pressure"
+        assert "Richardson" in d.attrs["method"]
+        assert f["table/sound_speed/discretization_error"].attrs["units"] == "m/s"
+    for fmt, comment in (("autodyn", "!"), ("lsdyna", "$"), ("csv", "#"),
+                         ("openradioss", "#")):
+        text = exporters.export(again, fmt, tmp_path / f"x.{fmt}").read_text()
+        text = text.replace("\n#     ", " ")     # OpenRadioss wraps comments at 100 columns
+        (line,) = [t for t in text.splitlines() if "discretization error" in t]
+        assert line.startswith(f"{comment} discretization error (grid convergence index; 3 "
+                               "mesh sizes")
+        assert "observed order 2" in line and "compaction pressure" in line
+    assert exporters.discretization_lines(fine, SYSTEMS["SI"]) == []
+    out = exporters.export(again, "hdf5", tmp_path / "t.h5")
+    np.testing.assert_array_equal(read_tables(out).discretization_error["loading"],
+                                  tables.discretization_error["loading"])
+
+
+def test_a_negative_or_nan_error_in_a_file_is_one_line(tmp_path):
+    tables = synthetic_tables()
+    packing = Packing(centers=[[0.1, 0.1, 0.1]], radii=[0.1], box_length=1.0, seed=1)
+    bad = dataclasses.replace(tables, discretization_error={
+        "loading": np.where(np.arange(len(tables.loading_pressure)) == 3, np.nan,
+                            0.01 * tables.loading_pressure)})
+    path = write_eos_file(tmp_path / "bad.h5", config=load_config("draft"), packing=packing,
+                          mesh_summary={"n_tets": 1}, branches=synthetic_branches(points=400),
+                          tables=bad)
+    with pytest.raises(FileFormatError, match="discretization_error holds a negative or "
+                                              "non-finite value"):
+        read_eos_file(path)
+
+
+# ---- the mesh study and build --estimate-error on a TINY model ---------------------------------
+
+TINY_YAML = """\
+packing: {grains: 12, seed: 1}
+mesh: {elements_per_box: 9, cache: false}
+simulation: {unloadings: 1, target_density: 2000.0, strain_rate: 2.0e+4}
+studies: {workers: 2}
+"""
+
+
+def test_the_mesh_study_writes_the_finest_tables_with_their_error(tmp_path):
+    config = tmp_path / "tiny.yaml"
+    config.write_text(TINY_YAML)
+    out = tmp_path / "mesh.h5"
+    result = CliRunner().invoke(cli, ["study", "mesh", "--config", str(config),
+                                      "--elements-per-box", "7,8,9", "--no-cache",
+                                      "--no-progress", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "observed order" in result.output and "finest mesh L/9" in result.output
+    eos = read_eos_file(out)
+    assert set(eos.tables.discretization_error) == {"loading", "sound_speed", "unloading"}
+    with h5py.File(out) as f:
+        assert f["study"].attrs["study"] == "mesh"
+        cases = f["study/cases"]
+        assert [int(cases[k].attrs["elements_per_box"]) for k in sorted(cases)] == [9, 8, 7]
+        # preserve_volume: every size starts at the packing's density
+        densities = [cases[k].attrs["initial_density"] for k in cases]
+        np.testing.assert_allclose(densities, cases["0"].attrs["packing_initial_density"],
+                                   rtol=1e-9)
+        assert f["study/loading/pressure"].shape[0] == 3
+    assert (tmp_path / "mesh.png").stat().st_size > 0
+    # the finest case is an ordinary build at L/9: its tables are the file's
+    assert "elements_per_box: 9" in eos.config_text and eos.mesh["elements_per_box"] == 9
+
+
+def test_build_estimate_error_adds_the_two_size_band(tmp_path):
+    config = tmp_path / "tiny.yaml"
+    config.write_text(TINY_YAML.replace("elements_per_box: 9", "elements_per_box: 10"))
+    out = tmp_path / "e.h5"
+    result = CliRunner().invoke(cli, ["build", "--config", str(config), "--estimate-error",
+                                      "--no-progress", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "estimate-error: building the same packing at h = L/7 first" in result.output
+    assert "estimate-error: L/10 against L/7 (order 1 assumed, Fs 3)" in result.output
+    tables = read_tables(out)
+    q = tables.quality
+    assert q["discretization_sizes"].value == 2
+    assert q["discretization_next_element_size"].value == pytest.approx(
+        10 / 7 * q["discretization_finest_element_size"].value)
+    assert np.all(tables.discretization_error["loading"] >= 0)
+    assert not (tmp_path / "e.h5.work").exists()
+
+
+def test_a_mesh_study_with_one_size_is_one_line(tmp_path):
+    result = CliRunner().invoke(cli, ["study", "mesh", "--elements-per-box", "12",
+                                      "--cache", str(tmp_path)])
+    assert result.exit_code == 2, result.output
+    assert result.output.strip().count("\n") == 0
+    assert result.output.startswith("Error: --elements-per-box: 12 gives 1 size")
