@@ -143,6 +143,13 @@ def test_tables_of_three_sizes_give_the_finest_with_its_error(tmp_path):
                                "mesh sizes")
         assert "observed order 2" in line and "compaction pressure" in line
     assert exporters.discretization_lines(fine, SYSTEMS["SI"]) == []
+    # validation shows it as the model's own uncertainty
+    from porous_eos.validation.sjobo import model_from_eos_file
+    model = model_from_eos_file(path)
+    keep = tables.loading_density <= tables.last_simulated_density * (1 + 1e-12)
+    np.testing.assert_allclose(model.loading_uncertainty,
+                               tables.discretization_error["loading"][keep])
+    assert model.uncertainty_sources == ("discretization",)
     out = exporters.export(again, "hdf5", tmp_path / "t.h5")
     np.testing.assert_array_equal(read_tables(out).discretization_error["loading"],
                                   tables.discretization_error["loading"])

@@ -68,3 +68,25 @@ def test_report_files(tmp_path):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert "density_convention" in metrics
+
+
+def test_the_model_uncertainty_stands_beside_each_error(tmp_path):
+    """A band of 5 % of P and 40 m/s: metrics give 0.05 and 40 / c at each measured point, and
+    the loading figure gets its log-scale zoom on the measured range."""
+    model = _model_from_data()
+    model.loading_uncertainty = 0.05 * model.loading_pressure
+    model.sound_speed_uncertainty = np.full(len(model.rho_max), 40.0)
+    model.uncertainty_sources = ("discretization",)
+    m = compare(model)
+    assert m["model_uncertainty_sources"] == ["discretization"]
+    assert set(m["loading_model_uncertainty"]) == set(m["loading_rel_error"])
+    for v in m["loading_model_uncertainty"].values():
+        assert v == pytest.approx(0.05)
+    d = load_sjobo()
+    meas = d.sound_speed.where("measured")
+    for (key, v), c in zip(m["sound_speed_model_uncertainty"].items(),
+                           d.sound_speed.value[meas]):
+        assert v == pytest.approx(40.0 / c)
+    assert compare(_model_from_data())["loading_model_uncertainty"] is None
+    write_report(model, tmp_path)
+    assert (tmp_path / "loading.png").stat().st_size > 0

@@ -91,6 +91,16 @@ class ModelEos:
     unloading: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
     label: str = "porous-eos"
     sound_speed_error: np.ndarray | None = None   # m/s, the fit's error estimate of c
+    #: the model's own uncertainty, 1-sigma-like bands combined in quadrature (Pa along
+    #: loading_density, m/s at rho_max): the discretization error (``study mesh``, ``build
+    #: --estimate-error``) and the realization spread (``study realizations``), where the file
+    #: has them; None: not estimated
+    loading_uncertainty: np.ndarray | None = None
+    sound_speed_uncertainty: np.ndarray | None = None
+    uncertainty_sources: tuple[str, ...] = ()
+
+#: the zoomed loading panel: the measured range, on a log pressure axis
+ZOOM_DENSITY = (1650.0, 2350.0)
 
 
 def _interp_or_nan(x, xp, fp):
@@ -154,11 +164,30 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
         out[f"sound_speed_rel_error{convention}"] = _keyed(sp.density[meas], errors[meas])
         out[f"sound_speed_rel_error_extrapolated{convention}"] = _keyed(sp.density[~meas],
                                                                         errors[~meas])
+    _add_uncertainty(out, model, data, to_model)
     measured = data.loading.density[data.loading.where("measured")]
     out["loading_rms_range_kg_m3"] = [float(measured.min()), float(measured.max())]
     out["notes"] = ("errors are fractions; null = the SJOBO density lies outside the model's "
                     "simulated range (a model is never extrapolated)")
     return out
+
+
+def _add_uncertainty(out: dict, model: ModelEos, data: Sjobo, to_model: float) -> None:
+    """The model's own relative uncertainty at each measured point, beside its error."""
+    out["model_uncertainty_sources"] = list(model.uncertainty_sources)
+    for name, band, x, y, points in (
+            ("loading", model.loading_uncertainty, model.loading_density,
+             model.loading_pressure, data.loading),
+            ("sound_speed", model.sound_speed_uncertainty, model.rho_max, model.sound_speed,
+             data.sound_speed)):
+        meas = points.where("measured")
+        if band is None:
+            out[f"{name}_model_uncertainty"] = None
+            continue
+        rho = points.density[meas] * to_model
+        with np.errstate(divide="ignore", invalid="ignore"):
+            relative = _interp_or_nan(rho, x, band) / _interp_or_nan(rho, x, y)
+        out[f"{name}_model_uncertainty"] = _keyed(points.density[meas], relative)
 
 
 def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
@@ -172,17 +201,39 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
     written = []
     to_model = model.solid_density / data.solid_density
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    ax.plot(model.loading_density, model.loading_pressure / MPA, "-", color="C0",
-            label=f"{model.label} loading")
+    # the whole curve on a linear axis, and the measured range on a log axis (on the linear
+    # one, SJOBO's five measured points sit flat along the bottom)
+    fig, (ax, zoom) = plt.subplots(1, 2, figsize=(11.5, 4.8))
     lp = data.loading
-    for kind, style in (("measured", dict(marker="s", color="k", ls="none")),
-                        ("reference", dict(marker="s", color="k", ls="none", mfc="none"))):
-        sel = lp.where(kind)
-        ax.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, label=f"SJOBO {kind}", **style)
-    sel = lp.where("extrapolated") | lp.where("measured")
-    ax.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, "k:",
-            label="AUTODYN extrapolation")
+    for axis in (ax, zoom):
+        axis.plot(model.loading_density, model.loading_pressure / MPA, "-", color="C0",
+                  label=f"{model.label} loading")
+        if model.loading_uncertainty is not None:
+            band = model.loading_uncertainty
+            axis.fill_between(model.loading_density,
+                              np.maximum(model.loading_pressure - band, 0.0) / MPA,
+                              (model.loading_pressure + band) / MPA, color="C0", alpha=0.25,
+                              label="model uncertainty (" +
+                                    " + ".join(model.uncertainty_sources) + ")")
+        for kind, style in (("measured", dict(marker="s", color="k", ls="none")),
+                            ("reference", dict(marker="s", color="k", ls="none", mfc="none"))):
+            sel = lp.where(kind)
+            axis.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, label=f"SJOBO {kind}",
+                      **style)
+        sel = lp.where("extrapolated") | lp.where("measured")
+        axis.plot(lp.density[sel] * to_model, lp.value[sel] / MPA, "k:",
+                  label="AUTODYN extrapolation")
+    lo, hi = ZOOM_DENSITY
+    inside = (model.loading_density >= lo) & (model.loading_density <= hi)
+    zoom.set_xlim(lo, hi)
+    zoom.set_yscale("log")
+    measured = lp.value[lp.where("measured")] / MPA
+    top = max(float(np.max(measured)), float(np.max(model.loading_pressure[inside],
+                                                     initial=0.0)) / MPA)
+    zoom.set_ylim(0.3 * float(np.min(measured)), 2.0 * top)
+    zoom.set_title(f"the measured range, {lo:.0f}-{hi:.0f} kg/m³ (log scale)", fontsize=9)
+    zoom.set_xlabel("density ρ (kg/m³)")
+    zoom.grid(alpha=0.3, which="both")
     written.append(finish_figure(
         fig, ax, "density ρ (kg/m³; SJOBO scaled to the model's solid density)",
         "pressure P (MPa)", "Loading: model against SJOBO sand (paper Fig. 5)",
@@ -191,6 +242,11 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     ax.errorbar(model.rho_max, model.sound_speed, yerr=model.sound_speed_error, fmt="o-",
                 color="C0", capsize=3, label=f"{model.label} c(ρmax) ± fit error")
+    if model.sound_speed_uncertainty is not None:
+        ax.fill_between(model.rho_max, model.sound_speed - model.sound_speed_uncertainty,
+                        model.sound_speed + model.sound_speed_uncertainty, color="C0",
+                        alpha=0.2, label="model uncertainty (" +
+                                         " + ".join(model.uncertainty_sources) + ")")
     sp = data.sound_speed
     for kind, style in (("measured", dict(marker="s", color="k")),
                         ("extrapolated", dict(marker="^", color="0.4")),
@@ -239,7 +295,18 @@ def model_from_eos_file(path) -> ModelEos:
     eos = read_eos_file(path)
     t = eos.tables
     keep = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
+    bands = [(name, source) for name, source in
+             (("discretization", t.discretization_error), ("realizations", t.spread)) if source]
+    loading_band = speed_band = None
+    if bands:
+        loading_band = np.sqrt(sum(np.square(b["loading"][keep]) for _, b in bands
+                                   if "loading" in b))
+        speed_band = np.sqrt(sum(np.square(np.interp(t.sound_speed_rho_max, t.c_curve_density,
+                                                     b["sound_speed"]))
+                                 for _, b in bands if "sound_speed" in b))
     return ModelEos(
+        loading_uncertainty=loading_band, sound_speed_uncertainty=speed_band,
+        uncertainty_sources=tuple(name for name, _ in bands),
         loading_density=t.loading_density[keep], loading_pressure=t.loading_pressure[keep],
         rho_max=np.asarray(t.sound_speed_rho_max), sound_speed=np.asarray(t.sound_speed_c),
         sound_speed_error=np.asarray(t.sound_speed_c_error),
