@@ -20,15 +20,15 @@ import numpy as np
 
 from ..config import MeshConfig
 from ..errors import MeshError, PackingError
-from ..fem.element import nodal_volumes
+from ..fem.element import nodal_volumes, tet_volumes
 from ..io import atomic_h5
 from .geometry import Piece, cut_pieces
 from .gmsh_grain import (ACCEPTABLE_HEIGHT, FALLBACK_ALGORITHMS, GMSH_OPTIONS, PieceTask,
                          mesh_piece)
 from .model import GrainMesh
 from .quality import tet_measures
-from .volume import restore_volumes
 from .topology import boundary_faces, morton_order, renumber_morton
+from .volume import restore_volumes
 
 #: Bump when a change of this code changes the meshes it makes (invalidates the cache).
 MESHER_VERSION = "2"
@@ -248,7 +248,7 @@ def _raise_if_failed(error, job: int, body: int, pieces: list[Piece]) -> None:
 def _assemble(results, kept: list[Piece], dropped: list[Piece], packing,
               cfg: MeshConfig) -> GrainMesh:
     L = packing.box_length
-    faceted_volume = float(sum(tet_measures(n, t)["volume"].sum() for n, t, _ in results))
+    faceted_volume = float(sum(tet_volumes(n, t).sum() for n, t, _ in results))
     if cfg.preserve_volume:
         moved, restored = restore_volumes([(n, t) for n, t, _ in results], kept, dropped,
                                           packing.centers, packing.radii, L)
@@ -277,8 +277,8 @@ def _assemble(results, kept: list[Piece], dropped: list[Piece], packing,
 
     body_exact = np.array([p.volume for p in kept])
     body_mesh = np.bincount(tet_body, weights=volumes, minlength=len(kept))
-    # Against what the body should hold: its target when the volume is preserved (its
-    # sphere's solid, slivers and deepened cuts included), else its exact piece.
+    # Against what the body should hold: its target when the volume is preserved (its exact
+    # piece, times the factor that puts back the slivers and deepened cuts), else its piece.
     body_error = body_mesh / (restored["target_volume"] if cfg.preserve_volume
                               else body_exact) - 1.0
     exact_total = float(body_exact.sum())

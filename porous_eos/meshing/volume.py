@@ -30,6 +30,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
+from ..fem.element import tet_volumes
+
 #: The uniform outward move is searched in [0, MAX_MOVE * r]: a grain whose deficit needs more
 #: (a tiny, heavily cut piece squeezed between neighbours) keeps what this gives.
 MAX_MOVE = 0.1
@@ -83,12 +85,6 @@ def _sphere_images(centers, radii, box_length):
             np.repeat(np.arange(n), len(SHIFTS)), np.tile(np.arange(len(SHIFTS)), n))
 
 
-def _tet_volumes(x, tets):
-    a = x[tets[:, 0]]
-    return np.einsum("ij,ij->i", np.cross(x[tets[:, 1]] - a, x[tets[:, 2]] - a),
-                     x[tets[:, 3]] - a) / 6.0
-
-
 def _restore_body(x, tets, piece, images, target):
     """(moved nodes, largest move m, shortfall) of one body; see the module docstring."""
     from .geometry import SHIFTS
@@ -99,7 +95,7 @@ def _restore_body(x, tets, piece, images, target):
     distance = np.linalg.norm(offset, axis=1)
     on_sphere = np.abs(distance - r) < ON_SPHERE * r
     if not on_sphere.any():
-        return x, 0.0, 1.0 - _tet_volumes(x, tets).sum() / target
+        return x, 0.0, 1.0 - tet_volumes(x, tets).sum() / target
     direction = offset[on_sphere] / distance[on_sphere, None]
     p = x[on_sphere]
     lo, hi = np.asarray(piece.lo), np.asarray(piece.hi)
@@ -123,7 +119,7 @@ def _restore_body(x, tets, piece, images, target):
                                                   / -direction[:, k]), cap)
             cap = np.where(towards_hi, np.minimum(cap, CLEARANCE_SHARE * (hi[k] - p[:, k])
                                                   / direction[:, k]), cap)
-    volume0 = _tet_volumes(x, tets)
+    volume0 = tet_volumes(x, tets)
 
     def moved(uniform):
         y = x.copy()
@@ -131,10 +127,10 @@ def _restore_body(x, tets, piece, images, target):
         return y
 
     def excess(uniform):
-        return _tet_volumes(moved(uniform), tets).sum() - target
+        return tet_volumes(moved(uniform), tets).sum() - target
 
     def valid(uniform):
-        return bool(np.all(_tet_volumes(moved(uniform), tets)
+        return bool(np.all(tet_volumes(moved(uniform), tets)
                            >= MIN_TET_VOLUME_RATIO * volume0))
 
     top = MAX_MOVE * r
@@ -152,4 +148,4 @@ def _restore_body(x, tets, piece, images, target):
         uniform = low
     y = moved(uniform)
     move = float(np.max(np.minimum(uniform, cap) * np.linalg.norm(direction, axis=1)))
-    return y, move, 1.0 - _tet_volumes(y, tets).sum() / target
+    return y, move, 1.0 - tet_volumes(y, tets).sum() / target
