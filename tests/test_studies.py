@@ -357,3 +357,36 @@ def test_rate_convergence_finds_where_a_rate_meets_half_its_rate():
     assert lines[0].startswith("strain rate 10000 1/s against 5000 1/s: within 3% or 0.1 MPa "
                                "from 179")
     assert lines[1].endswith("nowhere up to 2600 kg/m^3")
+
+
+def test_pool_workers_end_with_a_killed_study(tmp_path):
+    """SIGKILL the study's process: its local pool's workers go too, within seconds, instead of
+    running their simulations on as orphans."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "study.py"
+    script.write_text(
+        "import os, time\n"
+        "from porous_eos.studies.execute import _LocalPool\n"
+        "if __name__ == '__main__':\n"
+        "    pool = _LocalPool(1)._executor()\n"
+        "    print(pool.submit(os.getpid).result(), flush=True)\n"
+        "    pool.submit(time.sleep, 120)\n"
+        "    time.sleep(120)\n")
+    study = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    worker = int(study.stdout.readline())
+    os.kill(study.pid, signal.SIGKILL)
+    study.wait()
+    deadline = time.monotonic() + 15.0
+    while time.monotonic() < deadline:
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.2)
+    else:
+        os.kill(worker, signal.SIGKILL)
+        pytest.fail("the pool worker outlived its study by 15 s")

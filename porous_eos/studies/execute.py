@@ -175,6 +175,31 @@ class _InProcess:
         pass
 
 
+#: how often a pool worker checks that the study's process is still there (s)
+ORPHAN_POLL_SECONDS = 1.0
+
+
+def start_worker(parent: int) -> None:
+    """A local pool's worker: numba on one thread, and gone once the study's process ``parent``
+    is. A study killed by SIGTERM or SIGKILL never shuts its pool down: without this its
+    workers would run their simulations on, orphaned, holding the cores."""
+    import threading
+
+    from ..fem.solver import limit_to_one_thread
+
+    limit_to_one_thread()
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
+                     name="exit-with-parent").start()
+
+
+def _exit_with_parent(parent: int) -> None:
+    import time
+
+    while os.getppid() == parent:
+        time.sleep(ORPHAN_POLL_SECONDS)
+    os._exit(1)
+
+
 class _LocalPool:
     def __init__(self, workers: int):
         self.workers = workers
@@ -183,10 +208,9 @@ class _LocalPool:
 
     def _executor(self):
         if self._pool is None:
-            from ..fem.solver import limit_to_one_thread
             self._pool = cf.ProcessPoolExecutor(
                 max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                initializer=limit_to_one_thread)
+                initializer=start_worker, initargs=(os.getpid(),))
         return self._pool
 
     def run(self, tasks, function) -> Iterator:
