@@ -21,11 +21,13 @@ the grid convergence index of the finest mesh (Roache 1998, "Verification and Va
 Computational Science and Engineering"), with the fine difference also estimated from the
 coarser pair, so that the band does not close where the two finest curves happen to cross.
 
-The sizes are *in the asymptotic range* where p lies in [MIN_ORDER, MAX_ORDER] and the
-differences shrink (N32 > N21); there Fs = 1.25. Otherwise, and with only two sizes, the order
-is not known from the data: p is taken as ASSUMED_ORDER and Fs = 3 (Roache, for two grids); the
-result says so (``asymptotic`` False). Point by point, ``monotone`` says where f1, f2, f3 are in
-order (where they are not, the point is not converging monotonically at these sizes).
+The sizes are *in the asymptotic range* where p lies in [MIN_ORDER, MAX_ORDER], the
+differences shrink (N32 > N21) and, with a fourth size, the next three sizes give the same
+order within ORDER_AGREEMENT; there Fs = 1.25. Otherwise, and with only two sizes, the order is
+not known from the data: p is taken as ASSUMED_ORDER, or the observed order where that is lower
+(a higher one would narrow the band), and Fs = 3 (Roache, for two grids); the result says so
+(``asymptotic`` False). Point by point, ``monotone`` says where f1, f2, f3 are in order (where
+they are not, the point is not converging monotonically at these sizes).
 
 ASSUMED_ORDER is 1: the stress of a linear tetrahedron converges as h, and the faceting of the
 spheres and the node-to-surface contact give at least that; for the same differences a lower
@@ -44,6 +46,8 @@ MIN_ORDER, MAX_ORDER = 0.5, 4.0
 ASSUMED_ORDER = 1.0
 SAFETY_OBSERVED, SAFETY_ASSUMED = 1.25, 3.0
 ORDER_SEARCH = 20.0
+#: with four sizes or more, the next three must give the same order within this fraction
+ORDER_AGREEMENT = 0.25
 
 
 def observed_order(h, norm21: float, norm32: float) -> float:
@@ -70,14 +74,15 @@ def observed_order(h, norm21: float, norm32: float) -> float:
 
 def extrapolate(h, f, scale=None):
     """Richardson extrapolation of f (n_sizes, ...) on element sizes h (n_sizes,), any order of
-    sizes, n_sizes >= 2, from the finest three (or two); ``scale`` (like one f[i], default 1)
+    sizes, n_sizes >= 2, from the finest three (or two; a fourth checks the order); ``scale`` (like one f[i], default 1)
     divides the differences in the norms (e.g. the value itself, for a curve over decades;
     an infinite scale leaves the point out of them).
 
     Returns a dict: per point (shaped like one f[i]) ``fine`` (the finest mesh's value),
     ``extrapolated``, ``error`` (the band around the finest value, units of f) and ``monotone``
-    (bool); scalars ``order`` (the order used), ``observed_order`` (NaN where undefined or with
-    two sizes), ``asymptotic`` (bool), ``safety`` (Fs); ``sizes`` (finest first).
+    (bool); scalars ``order`` (the order used), ``observed_order`` (of the finest three; NaN
+    where undefined or with two sizes), ``next_order`` (of the next three, with four sizes or
+    more), ``asymptotic`` (bool), ``safety`` (Fs); ``sizes`` (finest first).
     """
     h = np.asarray(h, dtype=np.float64)
     f = np.asarray(f, dtype=np.float64)
@@ -85,29 +90,31 @@ def extrapolate(h, f, scale=None):
         raise ValueError("extrapolate: needs f on at least two element sizes")  # programming
     if len(np.unique(h)) != len(h) or np.any(h <= 0):
         raise ValueError("extrapolate: element sizes must be positive and distinct")
-    order = np.argsort(h)[:3]
+    order = np.argsort(h)
     h, f = h[order], f[order]
     scale = np.ones(f.shape[1:]) if scale is None else np.asarray(scale, dtype=np.float64)
+    counted = np.isfinite(scale)    # an infinite scale leaves a point out of the norms
+
+    def rms(d):
+        return float(np.sqrt(np.mean(np.square(d[counted] / scale[counted])))) \
+            if counted.any() else float("nan")
+
+    def triple_order(k):
+        return observed_order(h[k:k + 3], rms(f[k] - f[k + 1]), rms(f[k + 1] - f[k + 2]))
+
     d21 = f[0] - f[1]
     r21 = h[1] / h[0]
-    if len(h) == 3:
-        d32 = f[1] - f[2]
-
-        counted = np.isfinite(scale)    # an infinite scale leaves a point out of the norms
-
-        def rms(d):
-            return float(np.sqrt(np.mean(np.square(d[counted] / scale[counted])))) \
-                if counted.any() else float("nan")
-
-        p_obs = observed_order(h, rms(d21), rms(d32))
-        monotone = d21 * d32 > 0
-    else:
-        d32 = None
-        p_obs = float("nan")
-        monotone = np.zeros(f.shape[1:], dtype=bool)
-    asymptotic = bool(MIN_ORDER <= p_obs <= MAX_ORDER)
-    p = p_obs if asymptotic else ASSUMED_ORDER
-    safety = SAFETY_OBSERVED if asymptotic else SAFETY_ASSUMED
+    d32 = f[1] - f[2] if len(h) >= 3 else None
+    p_obs = triple_order(0) if len(h) >= 3 else float("nan")
+    p_next = triple_order(1) if len(h) >= 4 else float("nan")
+    monotone = d21 * d32 > 0 if d32 is not None else np.zeros(f.shape[1:], dtype=bool)
+    asymptotic = bool(MIN_ORDER <= p_obs <= MAX_ORDER) and (
+        len(h) < 4 or abs(p_next - p_obs) <= ORDER_AGREEMENT * p_obs)
+    if asymptotic:
+        p, safety = p_obs, SAFETY_OBSERVED
+    else:   # never a higher order than the data show: that would narrow the band
+        p = min(ASSUMED_ORDER, p_obs) if np.isfinite(p_obs) and p_obs > 0 else ASSUMED_ORDER
+        safety = SAFETY_ASSUMED
     grow = r21 ** p - 1.0
     fine_difference = np.abs(d21)
     if d32 is not None:
@@ -116,8 +123,8 @@ def extrapolate(h, f, scale=None):
                                      np.abs(d32) * grow / ((r32 ** p - 1.0) * r21 ** p))
     return {"fine": f[0], "extrapolated": f[0] + d21 / grow,
             "error": safety * fine_difference / grow, "monotone": monotone,
-            "order": float(p), "observed_order": p_obs, "asymptotic": asymptotic,
-            "safety": safety, "sizes": h}
+            "order": float(p), "observed_order": p_obs, "next_order": p_next,
+            "asymptotic": asymptotic, "safety": safety, "sizes": h}
 
 
 # ---- EOS tables of several mesh sizes ---------------------------------------------------

@@ -228,3 +228,18 @@ def test_a_mesh_study_with_one_size_is_one_line(tmp_path):
     assert result.exit_code == 2, result.output
     assert result.output.strip().count("\n") == 0
     assert result.output.startswith("Error: --elements-per-box: 12 gives 1 size")
+
+
+def test_a_fourth_size_confirms_the_order_or_takes_the_asymptotic_range_away():
+    h4 = 1.0 / np.array([32.0, 24.0, 16.0, 12.0])
+    limit, f = known_curves(1.5, h=h4)
+    e = extrapolate(h4, f)
+    assert e["asymptotic"] and e["next_order"] == pytest.approx(1.5, rel=1e-9)
+    np.testing.assert_allclose(e["extrapolated"], limit, atol=1e-9)
+    # the coarsest size off the power law (pre-asymptotic): the finest three alone would
+    # pass, the four do not; the order used is the lower of the observed one and 1
+    _, f = known_curves(0.7, h=h4)
+    f[3] = f[2] - 0.5 * (f[3] - f[2])
+    e = extrapolate(h4, f)
+    assert e["observed_order"] == pytest.approx(0.7, rel=1e-9) and not e["asymptotic"]
+    assert e["order"] == pytest.approx(0.7) and e["safety"] == SAFETY_ASSUMED

@@ -26,7 +26,7 @@ Error
                               sound_speed_c (m/s), sound_speed_c_error (m/s)
         /study/loading        density (kg/m^3); pressure (n_sizes, n) Pa, element_size (m),
                               extrapolated (Pa), error (Pa), monotone (0/1); attrs order,
-                              observed_order, safety (1), asymptotic (0/1)
+                              observed_order, next_order, safety (1), asymptotic (0/1)
         /study/sound_speed    rho_max (kg/m^3); c (n_sizes, n) m/s, and the same
 """
 
@@ -140,12 +140,15 @@ def report_lines(done: dict, result: dict, tables) -> list[str]:
 
 
 def _order_text(e: dict) -> str:
-    observed = e["observed_order"]
-    seen = "undefined" if not np.isfinite(observed) else f"{observed:.2f}"
+    def shown(p):
+        return "undefined" if not np.isfinite(p) else f"{p:.2f}"
+
+    seen = f"observed order {shown(e['observed_order'])}" + (
+        f" (the next three sizes: {shown(e['next_order'])})" if len(e["sizes"]) >= 4 else "")
     if e["asymptotic"]:
-        return f"observed order {seen}: in the asymptotic range (Fs {e['safety']:g})"
-    return (f"observed order {seen}: not in the asymptotic range; order "
-            f"{e['order']:g} assumed, Fs {e['safety']:g}")
+        return f"{seen}: in the asymptotic range (Fs {e['safety']:g})"
+    return (f"{seen}: not in the asymptotic range; order {e['order']:.2g} used, "
+            f"Fs {e['safety']:g}")
 
 
 def write_mesh_study_file(out: Path, cfg, done: dict, result: dict, tables, outcome) -> None:
@@ -200,7 +203,7 @@ def write_mesh_study_file(out: Path, cfg, done: dict, result: dict, tables, outc
                 write_dataset(s, "extrapolated", e["extrapolated"], units)
                 write_dataset(s, "error", e["error"], units)
                 write_dataset(s, "monotone", e["monotone"].astype(np.int8), "1")
-                for attr in ("order", "observed_order", "safety"):
+                for attr in ("order", "observed_order", "next_order", "safety"):
                     s.attrs[attr] = float(e[attr])
                     s.attrs[f"{attr}_units"] = "1"
                 s.attrs["asymptotic"] = int(e["asymptotic"])
