@@ -212,10 +212,10 @@ def _with_error_estimate(tables, coarse, cfg, box_length: float, log):
     tables = with_discretization_error(tables, result)
     q = tables.quality
     log(f"estimate-error: L/{cfg.mesh.elements_per_box} against L/{n_coarse} (order 1 "
-        f"assumed, Fs 3): loading within "
-        f"{q['discretization_loading_largest_relative_error'].value:.1%}, c within "
-        f"{q['discretization_sound_speed_largest_relative_error'].value:.1%} of the "
-        f"extrapolated tables (/table/*/discretization_error)")
+        f"assumed, Fs 3): error band up to "
+        f"{q['discretization_loading_largest_relative_error'].value:.0%} of the loading "
+        f"pressure and {q['discretization_sound_speed_largest_relative_error'].value:.0%} of "
+        f"c(rho_max) (/table/*/discretization_error)")
     return tables
 
 

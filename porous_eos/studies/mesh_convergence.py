@@ -79,6 +79,12 @@ def run_mesh_study(cfg, sizes: list[int], runner, out, log=print, figure=None) -
     outcome.cached += packed.cached
     done = {n: outcome.results[t.name] for n, t in zip(sizes, tasks)
             if t.name in outcome.results}
+    return finish_mesh_study(cfg, peaks, done, outcome, out, figure)
+
+
+def finish_mesh_study(cfg, peaks, done: dict, outcome, out: Path, figure: Path) -> StudyReport:
+    """The study's file, figure and report from the finished builds ``done`` ({elements_per_box:
+    a ``build`` task's result}), e.g. taken from the result cache."""
     lines = outcome.missing_lines()
     if len(done) < 2:
         return StudyReport(None, None, outcome, lines + [
@@ -130,12 +136,12 @@ def report_lines(done: dict, result: dict, tables) -> list[str]:
         lines.append("  " + _order_text(peaks))
     q = tables.quality
     lines.append(
-        f"finest mesh L/{result['sizes'][0]}: loading within "
-        f"{q['discretization_loading_largest_relative_error'].value:.1%} of the extrapolated "
-        f"curve (largest error band, where P > 5 % of its top; the sizes converge "
-        f"monotonically over {q['discretization_loading_monotone_fraction'].value:.0%} of the "
-        f"simulated range), c within "
-        f"{q['discretization_sound_speed_largest_relative_error'].value:.1%}")
+        f"finest mesh L/{result['sizes'][0]}: discretization error band up to "
+        f"{q['discretization_loading_largest_relative_error'].value:.0%} of the loading "
+        f"pressure (where P > 5 % of its top; the three finest sizes are in order over "
+        f"{q['discretization_loading_monotone_fraction'].value:.0%} of the simulated range) "
+        f"and up to {q['discretization_sound_speed_largest_relative_error'].value:.0%} of "
+        f"c(rho_max)")
     return lines
 
 
