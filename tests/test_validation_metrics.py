@@ -90,3 +90,20 @@ def test_the_model_uncertainty_stands_beside_each_error(tmp_path):
     assert compare(_model_from_data())["loading_model_uncertainty"] is None
     write_report(model, tmp_path)
     assert (tmp_path / "loading.png").stat().st_size > 0
+
+
+def test_the_readme_tables_are_the_committed_metrics():
+    """README's "How close the model is today" tables are generated from the result folders'
+    metrics.json (validation/readme_tables.py --write): a rebuilt result without a rewritten
+    README fails here."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("readme_tables",
+                                                  root / "validation" / "readme_tables.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    block = readme.split(module.START)[1].split(module.END)[0].strip()
+    assert block == module.tables(root).strip()
