@@ -1,0 +1,2 @@
+mesh:
+  preserve_volume: false

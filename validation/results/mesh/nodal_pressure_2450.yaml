@@ -1,0 +1,4 @@
+fem:
+  element: tet4_nodal_pressure
+simulation:
+  target_density: 2450.0

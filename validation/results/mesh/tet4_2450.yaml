@@ -1,0 +1,2 @@
+simulation:
+  target_density: 2450.0
