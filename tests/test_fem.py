@@ -22,7 +22,7 @@ def fem(**kw):
     return dataclasses.replace(CFG.fem, **kw)
 
 
-def plastic_problem(element="tet4", chunks=2, cells=3, seed=0):
+def plastic_problem(element="tet4", chunks=2, cells=3, seed=0, stabilization=0.0):
     """An irregular cube, plastic quartz, walls compressing it triaxially and a swirling initial
     velocity field strong enough to yield the grains in a few steps."""
     mesh = box_tet_mesh(cells, 1e-3, jitter=0.25, seed=seed)
@@ -31,18 +31,20 @@ def plastic_problem(element="tet4", chunks=2, cells=3, seed=0):
     v0 = 3.0 * np.column_stack([-x[:, 0] + x[:, 1], -x[:, 1] - 0.5 * x[:, 2], -x[:, 2]])
     v0 += 0.3 * rng.standard_normal(v0.shape)
     prog = WallProgramme.triaxial(2.0)
-    return FemSolver(mesh, QUARTZ, prog, fem(element=element), chunks=chunks,
-                     initial_velocity=v0)
+    return FemSolver(mesh, QUARTZ, prog, fem(element=element,
+                                             nodal_pressure_stabilization=stabilization),
+                     chunks=chunks, initial_velocity=v0)
 
 
 def rel_diff(a, b):
     return np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(np.max(np.abs(b)), 1e-300)
 
 
-@pytest.mark.parametrize("element, damping", [("tet4", 0.0), ("tet4_nodal_pressure", 0.0),
-                                              ("tet4", 0.7)])
-def test_kernels_equal_numpy_reference(element, damping):
-    solver = plastic_problem(element)
+@pytest.mark.parametrize("element, damping, stabilization", [
+    ("tet4", 0.0, 0.0), ("tet4_nodal_pressure", 0.0, 0.0), ("tet4_nodal_pressure", 0.0, 0.2),
+    ("tet4", 0.7, 0.0)])
+def test_kernels_equal_numpy_reference(element, damping, stabilization):
+    solver = plastic_problem(element, stabilization=stabilization)
     solver.damping = damping
     ref = solver.state.copy()
     for _ in range(25):

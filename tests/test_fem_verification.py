@@ -130,7 +130,9 @@ def test_elastic_bar_longitudinal_wave_speed():
     assert hist["balance_error"][-1] < 0.01
 
 
-def test_hydrostatic_compression_gives_bulk_modulus():
+@pytest.mark.parametrize("element, stabilization", [
+    ("tet4", 0.0), ("tet4_nodal_pressure", 0.0), ("tet4_nodal_pressure", 0.1)])
+def test_hydrostatic_compression_gives_bulk_modulus(element, stabilization):
     L = 1e-3
     mesh = box_tet_mesh(4, L, jitter=0.2, seed=1)
     c = ELASTIC_QUARTZ.wave_speed
@@ -138,7 +140,8 @@ def test_hydrostatic_compression_gives_bulk_modulus():
     speed = 2e-3 * L / (60 * transit)           # 0.2 % strain per 60 transit times
     solver = FemSolver(mesh, ELASTIC_QUARTZ,
                        WallProgramme.triaxial(speed, ramp_time=20 * transit),
-                       fem(output_steps=5))
+                       fem(output_steps=5, element=element,
+                           nodal_pressure_stabilization=stabilization))
     solver.run(StopWhen(end_time=150 * transit))
     h = solver.history.arrays()
     strain = np.log(h["box_size"][0].prod() / h["box_size"].prod(axis=1))   # ln(V0/V)
@@ -250,7 +253,7 @@ def test_nodal_pressure_tet_relieves_volumetric_locking():
     det_f = 1 + (amplitude * np.pi) ** 3 * np.prod(np.cos(np.pi * centre / L), axis=1)
     exact = -mat.bulk_modulus * np.log(det_f)
     error = {}
-    for weight in (0.0, 1.0):
+    for weight in (0.0, 1.0, 0.9):     # 0.9: stabilized by 0.1 of the element's own
         stress = np.zeros((6, mesh.n_tets))
         eps_p = np.zeros(mesh.n_tets)
         x = X.copy()
@@ -272,6 +275,7 @@ def test_nodal_pressure_tet_relieves_volumetric_locking():
     locked, relieved = error[0.0], error[1.0]
     assert locked > 1.0 * mat.yield_stress
     assert relieved < 0.25 * locked
+    assert error[0.9] < 0.25 * locked        # measured: 0.09 and 0.15 of the locked error
 
 
 def test_selective_mass_scaling_lifts_the_step_and_keeps_the_statics():

@@ -107,6 +107,10 @@ class FemConfig:
         "tet4: constant-strain tet, element pressure; tet4_nodal_pressure: nodal-averaged "
         "pressure (Bonet & Burton 1998, LS-DYNA ELFORM 13), against volumetric locking",
         choices=("tet4", "tet4_nodal_pressure"))
+    nodal_pressure_stabilization: float = spec(
+        "tet4_nodal_pressure only: the weight of each element's own pressure K ln(V0/V) "
+        "beside the nodal average (0 = Bonet & Burton as published), which keeps single "
+        "elements from collapsing", "-", min=0.0, max=0.5)
     time_step_safety: float = spec(
         "time step = this times the stable step l/c of the smallest element (LS-DYNA TSSFAC)",
         "-", min=0.0, max=1.0, min_exclusive=True)

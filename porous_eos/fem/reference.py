@@ -14,8 +14,11 @@ from .material import to_tensor, to_voigt, update_stress
 from .solver import ENERGY_NAMES
 
 
-def element_pass(x, v, tets, vol0, stress6, eps_p, dt_prev, mat, q1, q2, p_nodal=None):
-    """Reference of element.element_pass. ``stress6`` is (n_tets, 6). Returns a dict: forces
+def element_pass(x, v, tets, vol0, stress6, eps_p, dt_prev, mat, q1, q2, p_nodal=None,
+                 nodal_weight=1.0):
+    """Reference of element.element_pass (``p_nodal`` given: the nodal-pressure tet, stabilized
+    by the element's own K ln(V0/V) where ``nodal_weight`` < 1). ``stress6`` is (n_tets, 6).
+    Returns a dict: forces
     (n_nodes, 3), stress (n_tets, 6), eps_p, internal, plastic, viscous (J), dt_min (s),
     min_ratio."""
     x_mid = x - 0.5 * dt_prev * v
@@ -30,6 +33,9 @@ def element_pass(x, v, tets, vol0, stress6, eps_p, dt_prev, mat, q1, q2, p_nodal
     pressure = p_old - mat.bulk_modulus * dt_prev * tr_d       # rate form, p' = -K tr D
     if p_nodal is not None:
         pressure = p_nodal[tets].mean(axis=1)
+        if nodal_weight != 1.0:
+            own = mat.bulk_modulus * np.log(vol0 / vol)
+            pressure = pressure + (1.0 - nodal_weight) * (own - pressure)
     new, eps_new, d_eps, rotated = update_stress(old, eps_p, L, dt_prev, pressure, mat)
     power = np.einsum("eij,eij->e", rotated + new, D)
     internal = np.sum(0.5 * power * vol_mid * dt_prev)
@@ -94,7 +100,8 @@ def step(solver, state):
     if solver.nodal_weight:
         p_nodal = nodal_pressure(s.x, solver.tets, solver.nodal_vol0, mat.bulk_modulus)
     res = element_pass(s.x, s.v, solver.tets, solver.vol0, s.stress.T, s.eps_p, s.dt, mat,
-                       fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic, p_nodal)
+                       fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic, p_nodal,
+                       solver.nodal_weight or 1.0)
     dt_next = fem.time_step_safety * res["dt_min"]
     if s.dt_reference == 0.0:
         s.dt_reference = dt_next

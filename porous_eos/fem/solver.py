@@ -157,7 +157,8 @@ class FemSolver:
         self.f_extra = np.zeros((len(x0), 3))
         self.element_out = np.zeros((self.n_chunks, el.N_ELEMENT_OUT))
         self.nodal_out = np.zeros((self.n_chunks, wl.N_NODAL_OUT))
-        self.nodal_weight = 1.0 if fem.element == "tet4_nodal_pressure" else 0.0
+        self.nodal_weight = 1.0 - fem.nodal_pressure_stabilization \
+            if fem.element == "tet4_nodal_pressure" else 0.0
         self.p_nodal = np.zeros(len(x0))
         self.vol_buf = np.zeros((self.n_chunks, len(x0))) if self.nodal_weight else None
         self.history = StepRows()

@@ -280,7 +280,10 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
     selective mass scaling of :func:`mass_scale_factors` (ones = none).
 
     ``nodal_weight`` 0.0: element pressure (rate form, p' = -K tr D); 1.0: the mean of the 4
-    nodal pressures ``p_nodal`` (nodal-averaged pressure tet). ``bounds`` splits the tets into
+    nodal pressures ``p_nodal`` (nodal-averaged pressure tet); w in (0, 1): the stabilized
+    nodal-pressure tet, w p_nodal_mean + (1 - w) K ln(V0/V) with the element's own current
+    volume V (total form: a rate-form own pressure would start each step from the blended one
+    and lose its history), which keeps single elements from collapsing. ``bounds`` splits the tets into
     chunks, one per thread and force buffer; ``out[c]`` receives the chunk's sums (OUT_*). The
     split is fixed, so results do not depend on scheduling: a rerun is bit-identical.
 
@@ -299,6 +302,11 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
     n_chunks = len(bounds) - 1
     hd = 0.5 * dt_prev
     use_nodal = nodal_weight != 0.0
+    # the nodal pressure, stabilized by the element's own (see the docstring), is gathered into
+    # R_PN; the element math then takes R_PN whole
+    stabilized = use_nodal and nodal_weight != 1.0
+    own_weight = 1.0 - nodal_weight
+    block_weight = 1.0 if use_nodal else 0.0
     xf = x.reshape(x.size)
     vf = v.reshape(v.size)
     for c in prange(n_chunks):
@@ -358,13 +366,16 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
                 S[R_VOL0 * BLOCK + lane] = vol0[e]
                 S[R_RHO * BLOCK + lane] = density_scale[e]
                 if use_nodal:
-                    S[R_PN * BLOCK + lane] = 0.25 * (p_nodal[n0] + p_nodal[n1] + p_nodal[n2]
-                                                     + p_nodal[n3])
+                    pn = 0.25 * (p_nodal[n0] + p_nodal[n1] + p_nodal[n2] + p_nodal[n3])
+                    if stabilized:
+                        pn += own_weight * (K * np.log(vol0[e] / _tet_volume(xf, i0, i1, i2, i3))
+                                            - pn)
+                    S[R_PN * BLOCK + lane] = pn
                 else:
                     S[R_PN * BLOCK + lane] = 0.0
             # ---- branch-free element math over the lanes (vectorised, see element_block)
             dw_int, dw_pl, dw_visc = element_block(S, hd, dt_prev, K, G, rho, yield_stress,
-                                                   hardening, q1, q2, nodal_weight)
+                                                   hardening, q1, q2, block_weight)
             w_int += dw_int
             w_pl += dw_pl
             w_visc += dw_visc
@@ -387,6 +398,21 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
         out[c, OUT_VISCOUS_WORK] = w_visc
         out[c, OUT_MIN_DT] = min_dt
         out[c, OUT_MIN_VOLUME_RATIO] = min_ratio
+
+
+@njit(inline="always", **KERNEL_OPTIONS)
+def _tet_volume(xf, i0, i1, i2, i3):
+    """Volume of the tet with nodes at flat offsets i0..i3 of xf (positive orientation)."""
+    ax = xf[i1] - xf[i0]
+    ay = xf[i1 + ONE] - xf[i0 + ONE]
+    az = xf[i1 + TWO] - xf[i0 + TWO]
+    bx = xf[i2] - xf[i0]
+    by = xf[i2 + ONE] - xf[i0 + ONE]
+    bz = xf[i2 + TWO] - xf[i0 + TWO]
+    cx = xf[i3] - xf[i0]
+    cy = xf[i3 + ONE] - xf[i0 + ONE]
+    cz = xf[i3 + TWO] - xf[i0 + TWO]
+    return (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
 
 
 @njit(parallel=True, **KERNEL_OPTIONS)

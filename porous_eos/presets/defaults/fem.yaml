@@ -1,6 +1,7 @@
 # Stage 3a defaults: explicit FEM of the grains (paper sections 2.2-2.4). SI units.
 fem:
   element: tet4                   # tet4 | tet4_nodal_pressure (Bonet & Burton, ELFORM 13)
+  nodal_pressure_stabilization: 0.0  # -, element's own pressure weight (tet4_nodal_pressure)
   time_step_safety: 0.9           # -, of the proven stable step l/c (LS-DYNA TSSFAC default)
   min_time_step_ratio: 0.01       # -, a step below 1 % of the first step stops the run
   bulk_viscosity_linear: 0.06     # -, Q1 (LS-DYNA default)
