@@ -1,0 +1,3 @@
+simulation:
+  target_density: 2450.0
+  unloadings: 3
