@@ -243,3 +243,18 @@ def test_a_fourth_size_confirms_the_order_or_takes_the_asymptotic_range_away():
     e = extrapolate(h4, f)
     assert e["observed_order"] == pytest.approx(0.7, rel=1e-9) and not e["asymptotic"]
     assert e["order"] == pytest.approx(0.7) and e["safety"] == SAFETY_ASSUMED
+
+
+def test_the_report_of_two_sizes_names_the_assumed_order():
+    from porous_eos.studies.mesh_convergence import report_lines
+
+    by_size = {n: synthetic_tables(1.0 + 0.5 * 100 / n ** 2, 1.0 - 0.2 / n) for n in (12, 16)}
+    result = discretization(by_size, 1.0e-3)
+    tables = with_discretization_error(by_size[16], result)
+    done = {n: {"summary": {"n_tets": 1000 * n, "mesh_initial_density": 1700.0,
+                            "initial_density": 1700.0}, "wall_time_s": 1.0} for n in by_size}
+    lines = report_lines(done, result, tables)
+    assert lines[0].startswith("L/16: 16000 tets")
+    assert any("not in the asymptotic range; order 1 used, Fs 3" in line for line in lines)
+    assert lines[-1].startswith("finest mesh L/16: discretization error band up to")
+    assert "three finest" not in lines[-1]

@@ -135,13 +135,15 @@ def report_lines(done: dict, result: dict, tables) -> list[str]:
                 f"{e:.0f}" for e in fine.sound_speed_c_error))
         lines.append("  " + _order_text(peaks))
     q = tables.quality
+    monotone = q.get("discretization_loading_monotone_fraction")
+    in_order = "" if monotone is None else (
+        f"; the three finest sizes are in order over {monotone.value:.0%} of the simulated "
+        "range")
     lines.append(
         f"finest mesh L/{result['sizes'][0]}: discretization error band up to "
         f"{q['discretization_loading_largest_relative_error'].value:.0%} of the loading "
-        f"pressure (where P > 5 % of its top; the three finest sizes are in order over "
-        f"{q['discretization_loading_monotone_fraction'].value:.0%} of the simulated range) "
-        f"and up to {q['discretization_sound_speed_largest_relative_error'].value:.0%} of "
-        f"c(rho_max)")
+        f"pressure (where P > 5 % of its top{in_order}) and up to "
+        f"{q['discretization_sound_speed_largest_relative_error'].value:.0%} of c(rho_max)")
     return lines
 
 
