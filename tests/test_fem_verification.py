@@ -275,7 +275,7 @@ def test_nodal_pressure_tet_relieves_volumetric_locking():
     locked, relieved = error[0.0], error[1.0]
     assert locked > 1.0 * mat.yield_stress
     assert relieved < 0.25 * locked
-    assert error[0.9] < 0.25 * locked        # measured: 0.09 and 0.15 of the locked error
+    assert error[0.9] < 0.25 * locked
 
 
 def test_selective_mass_scaling_lifts_the_step_and_keeps_the_statics():

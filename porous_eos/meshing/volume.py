@@ -1,20 +1,19 @@
 """Give every grain body the solid volume of its packing grain (``mesh.preserve_volume``).
 
-A faceted sphere's chords cut inside it, so a mesh holds less solid than its packing (the draft's
-h = L/12 about 3.5 %, L/40 under 1 %), and more the finer it is: without a correction the initial
-density, and with it the whole loading curve, moves with h. Here each body's spherical-surface
+A faceted sphere's chords cut inside it, so a mesh holds less solid than its packing, the less
+the finer it is: without a correction the initial density, and with it the whole loading curve,
+moves with h. Here each body's spherical-surface
 nodes move outward, along the radius from the grain's centre, until the body's tet volume equals
 its *target*: the exact volume of its piece (sphere image ∩ cube, see :mod:`.geometry`), times
-one factor for all bodies that puts back the dropped slivers and deepened cuts (0.7 % on the
-draft) spread evenly rather than on the few pieces they come from, which would have to bulge
-for it. The targets add up to the packing's solid volume, so every mesh size starts from the
+one factor for all bodies that puts back the dropped slivers and deepened cuts spread evenly,
+rather than on the few pieces they come from, which would have to bulge for it. The targets add up to the packing's solid volume, so every mesh size starts from the
 packing's porosity.
 
 Constraints, why:
 
 - A node on a flat face of its piece (a wall, or a deepened cut) moves only within that plane:
   the rigid walls are the planes 0 and L.
-- The packing is jammed: neighbouring grains touch to ~1e-7 r. A node moves by at most a third
+- A jammed packing's grains touch to round-off. A node moves by at most a third
   of its distance to any other grain's sphere (the neighbour's nodes move by a third of theirs),
   so grains that did not overlap still do not; the outward move goes where grains do not touch.
 - Likewise by at most a third of its distance to any face plane of its piece it is not on.
@@ -31,6 +30,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..fem.element import tet_volumes
+from .geometry import SHIFTS
 
 #: The uniform outward move is searched in [0, MAX_MOVE * r]: a grain whose deficit needs more
 #: (a tiny, heavily cut piece squeezed between neighbours) keeps what this gives.
@@ -77,8 +77,6 @@ def restore_volumes(bodies, kept, dropped, centers, radii, box_length):
 
 def _sphere_images(centers, radii, box_length):
     """(centres (27 N, 3), radii, sphere index, shift index) of every periodic image."""
-    from .geometry import SHIFTS
-
     shifted = centers[:, None, :] + SHIFTS[None, :, :] * box_length
     n = len(radii)
     return (shifted.reshape(-1, 3), np.repeat(radii, len(SHIFTS)),
@@ -87,8 +85,6 @@ def _sphere_images(centers, radii, box_length):
 
 def _restore_body(x, tets, piece, images, target):
     """(moved nodes, largest move m, shortfall) of one body; see the module docstring."""
-    from .geometry import SHIFTS
-
     c = np.asarray(piece.center)
     r = piece.radius
     offset = x - c
