@@ -1,0 +1,3 @@
+fem:
+  element: tet4_nodal_pressure
+  nodal_pressure_stabilization: 0.05
