@@ -431,17 +431,8 @@ def volume_pass(x, tets, vol_buf, bounds):
             i1 = n1 * THREE
             i2 = n2 * THREE
             i3 = n3 * THREE
-            ax = xf[i1] - xf[i0]
-            ay = xf[i1 + ONE] - xf[i0 + ONE]
-            az = xf[i1 + TWO] - xf[i0 + TWO]
-            bx = xf[i2] - xf[i0]
-            by = xf[i2 + ONE] - xf[i0 + ONE]
-            bz = xf[i2 + TWO] - xf[i0 + TWO]
-            cx = xf[i3] - xf[i0]
-            cy = xf[i3 + ONE] - xf[i0 + ONE]
-            cz = xf[i3 + TWO] - xf[i0 + TWO]
-            quarter = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz)
-                       + az * (bx * cy - by * cx)) / 24.0
+            # a quarter by an exact power-of-two scaling: the same bits as the triple product / 24
+            quarter = 0.25 * _tet_volume(xf, i0, i1, i2, i3)
             vb[n0] += quarter
             vb[n1] += quarter
             vb[n2] += quarter
