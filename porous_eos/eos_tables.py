@@ -210,8 +210,8 @@ class EosTables(EosCurves):
 
     # ---- HDF5 ---------------------------------------------------------------------------
     def write_groups(self, root) -> None:
-        """``/table/loading``, ``/table/sound_speed``, ``/table/unloading`` (with their spread,
-        if any) and ``/quality`` into an open HDF5 file or group."""
+        """``/table/loading``, ``/table/sound_speed``, ``/table/unloading`` (with their spread
+        and discretization error, if any) and ``/quality`` into an open HDF5 file or group."""
         for group, name, attr, units in TABLE_DATASETS:
             write_dataset(root.require_group(group), name, getattr(self, attr), units)
         lg = root["table/loading"]
@@ -220,12 +220,12 @@ class EosTables(EosCurves):
             lg.attrs[f"{attr}_units"] = units
         lg.attrs["solid_sound_speed"] = self.solid_sound_speed
         lg.attrs["solid_sound_speed_units"] = "m/s"
-        self._write_spread(root)
+        self._write_companion_tables(root)
         if self.strength is not None:
             self.strength.write_groups(root)
         write_quantities(root.create_group("quality"), self.quality)
 
-    def _write_spread(self, root) -> None:
+    def _write_companion_tables(self, root) -> None:
         realizations = self.quality.get("realizations", Quantity(0)).value
         _write_companions(root, "spread", self.spread, statistic=SPREAD_STATISTIC,
                           realizations=int(realizations))
