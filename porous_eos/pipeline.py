@@ -89,7 +89,7 @@ def coarse_elements_per_box(n: int) -> int:
 
 def _coarse_tables(cfg, work: Path, *, resume: bool, progress: bool, log, scheduler):
     """(elements_per_box, EosTables) of the coarser build of ``build --estimate-error``: built
-    in the work folder (``coarse.h5``, kept with it, reused on --resume)."""
+    in the work folder (``coarse_<n>.h5``, kept with it, reused on --resume)."""
     from .errors import MeshError
     from .table import read_eos_file
 

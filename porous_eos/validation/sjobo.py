@@ -91,7 +91,7 @@ class ModelEos:
     unloading: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
     label: str = "porous-eos"
     sound_speed_error: np.ndarray | None = None   # m/s, the fit's error estimate of c
-    #: the model's own uncertainty, 1-sigma-like bands combined in quadrature (Pa along
+    #: the model's own uncertainty, its bands combined in quadrature (Pa along
     #: loading_density, m/s at rho_max): the discretization error (``study mesh``, ``build
     #: --estimate-error``) and the realization spread (``study realizations``), where the file
     #: has them; None: not estimated
