@@ -121,8 +121,8 @@ def hertz_stiffness(material, radius):
     return 4.0 / 3.0 * e_star * np.sqrt(radius / 2)            # F = this * delta^1.5
 
 
-def hertz_hemispheres(radius, h_pole, delta, penalty_scale, t_load, t_hold, far=4, grow=0.25,
-                      damping=2e6):
+def hertz_hemispheres(radius, h_pole, delta, t_load, t_hold, far=4, grow=0.25, damping=2e6,
+                      **contact_overrides):
     """Two hemispheres, domes touching, flat faces on the z walls: the frictionless walls are
     the mirror planes of a chain of spheres, so the wall approach is the centre approach of two
     spheres in contact. The top wall moves down by delta (velocity ramped up and down), holds,
@@ -131,7 +131,7 @@ def hertz_hemispheres(radius, h_pole, delta, penalty_scale, t_load, t_hold, far=
     xa, ta = gmsh_ball(radius, size, hemisphere=True)
     xb = xa * [1, 1, -1] + [0, 0, 2 * radius]                    # mirror: dome down on top
     mesh = two_body_mesh(xa, ta, xb, ta.copy(), 2 * radius)
-    contact = make_contact(mesh, penalty_scale=penalty_scale)
+    contact = make_contact(mesh, **contact_overrides)
     recorder = Recorder(contact, mesh.node_body)
     # top wall velocity: ramp to -u, hold, ramp to 0 (trapezoid of area delta), then rest
     ramp = 0.25 * t_load
@@ -154,14 +154,19 @@ def hertz_hemispheres(radius, h_pole, delta, penalty_scale, t_load, t_hold, far=
 
 @pytest.mark.slow
 def test_hertz_two_spheres():
-    """delta = 1% of R: contact radius a = sqrt(R delta / 2) = 0.071 R. Resolution: h = R/50 at
-    the poles (a/h = 3.5), growing to R/4, 4800 tets; penalty_scale 1.0 (at the default 0.1 the
-    penalty's own compliance, of order 2 h/a times the approach, makes F/F_Hertz = 0.52). Measured
-    F/F_Hertz = 1.049 here and 1.032 at h = R/100 (a/h = 7, 12.7k tets): the rest is the
-    finite ball (its centre is R, not infinitely, far from the contact) and the linear tets."""
+    """delta = 1% of R: contact radius a = sqrt(R delta / 2) = 0.071 R. Resolution: h = R/200 at
+    the poles (a/h = 14), growing by 0.1 per distance to R/12, 94k tets.
+
+    F/F_Hertz with the default penalty (penalty_scale 4), and with penalty_scale 1 beside it, as
+    the mesh is refined (h at the poles, growth, largest element):
+    R/50, 0.25, R/4: 1.159 (1.049); R/100, 0.15, R/8: 1.073 (1.012); R/200, 0.1, R/12: 1.029
+    (1.003). The linear tets are too stiff at a coarse contact, and a softer penalty hides it:
+    at penalty_scale 1 its own gap cancels most of it, and beyond pore closure the same gap
+    makes c 5-11 % low (test_simulate.py). Both converge to Hertz; this mesh is where the
+    default's own discretization error is below the tolerance."""
     radius = 1e-3
-    ratio, n_tets, contact = hertz_hemispheres(radius, radius / 50, 0.01 * radius,
-                                               penalty_scale=1.0, t_load=2e-6, t_hold=1.5e-6)
+    ratio, n_tets, contact = hertz_hemispheres(radius, radius / 200, 0.01 * radius,
+                                               t_load=2e-6, t_hold=1.5e-6, far=12, grow=0.1)
     assert ratio == pytest.approx(1.0, abs=0.05), f"F/F_Hertz = {ratio:.4f} ({n_tets} tets)"
     # the load went through the contact: dozens of springs on the pole, nothing released
     stats = contact.stats()
@@ -192,7 +197,9 @@ def test_elastic_impact_of_two_spheres_conserves_energy():
     solver.run(StopWhen(end_time=12e-6))
     history = solver.history.arrays()
     e0 = history["kinetic"][0]
-    assert max(history["contact"]) > 0.3 * e0          # the collision did happen
+    # the collision did happen: at its height most of the kinetic energy is stored (in the
+    # balls' strain more than in the penalty springs, which hold 14 % of it at penalty_scale 4)
+    assert min(history["kinetic"]) < 0.5 * e0 and max(history["contact"]) > 0.05 * e0
     assert contact.records == 0 and contact.energy == 0.0   # and is over
     total = history["kinetic"][-1] + history["internal"][-1]
     assert total == pytest.approx(e0, rel=0.02)

@@ -121,9 +121,10 @@ def test_failure_stops_with_one_clear_line_and_keeps_history(speed, q1, what):
 def test_time_step_is_the_proven_stable_bound():
     # dt = safety * l / c at rest (no viscosity): l = 1/sqrt(sum |grad N|^2)
     mesh = box_tet_mesh(2, 1e-3, jitter=0.2)
-    solver = FemSolver(mesh, QUARTZ, WallProgramme.triaxial(0.0), fem())
+    settings = fem()
+    solver = FemSolver(mesh, QUARTZ, WallProgramme.triaxial(0.0), settings)
     solver.step()
-    expected = 0.9 * characteristic_length(mesh.nodes, mesh.tets).min() / QUARTZ.wave_speed
+    expected = settings.time_step_safety * characteristic_length(mesh.nodes, mesh.tets).min() / QUARTZ.wave_speed
     assert solver.state.dt == pytest.approx(expected, rel=1e-12)
 
 
@@ -140,6 +141,11 @@ def test_fem_config_errors_are_one_line():
         load_config(overrides={"fem": {"element": "tet10"}})
     with pytest.raises(ConfigError, match=r"fem.time_step_safety: 1.5 must be"):
         load_config(overrides={"fem": {"time_step_safety": 1.5}})
+    # the contact's springs need the margin their cap leaves: 1/sqrt(1 + 2^2/4) = 0.707
+    with pytest.raises(ConfigError, match=r"^fem.time_step_safety: 0.8 must be <= 0.707 with "
+                                          r"contact.max_omega_dt 2 "):
+        load_config(overrides={"contact": {"max_omega_dt": 2.0}})
+    load_config(overrides={"contact": {"max_omega_dt": 2.0}, "fem": {"time_step_safety": 0.7}})
 
 
 class ConstantPull:

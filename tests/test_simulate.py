@@ -16,6 +16,7 @@ from porous_eos.simulate import unloading as unloading_methods
 from porous_eos.simulate.unloading import equilibrium, quasi_static
 from porous_eos.errors import UserError
 from porous_eos.fem.solver import FemSolver
+from porous_eos.fit import branch_sound_speed
 from porous_eos.fem.state import StopWhen
 from porous_eos.fem.walls import WallProgramme
 from porous_eos.meshing import mesh_packing
@@ -113,23 +114,28 @@ def _small_config(**simulation):
 
 
 
-# Known defects, kept visible (measured 2026-12-14 on this 8-sphere cubic packing, h = L/12,
-# sigma_y 40 MPa, beta 400 MPa; the grains no longer rattle: kinetic/wall work < 0.1 %):
-# * beyond closure the slope is below the solid's: secant c 3029 m/s at h = L/12 and 3320 m/s at
-#   h = L/20 (2850-2900 kg/m^3, where sqrt(K/rho) = 3606 m/s). The grains interpenetrate: point
-#   sampling finds 1.1 % of the box inside two grains at 2800 kg/m^3 and 2.7 % at 2950 while
-#   pores remain (0.7 %), and a 5x stiffer penalty hardly changes it, so it is the node-to-surface
-#   contact's discretisation (faceted surfaces interleaving), which converges with h.
+# Known defects, kept visible (measured on this 8-sphere cubic packing, h = L/12, sigma_y 40 MPa,
+# beta 400 MPa, contact.penalty_scale 4; the grains no longer rattle: kinetic/wall work < 0.1 %):
+# * the *loading* slope at 2680-2750 kg/m^3 is 25 % below sqrt(K/rho) because pores are still
+#   closing there: point sampling finds 2.8 % of the box empty at 2700 kg/m^3 and 1.7 % at 2800,
+#   at 1.5-2.4 GPa, 40x sigma_y. The grains' own pressure equals K ln(V0/V) of their volume
+#   within 3 %, so the elements compress correctly; the constant-strain tet cannot flow into a
+#   pore corner without changing its volume (it locks), so the pores close only as the solid
+#   compresses. With the nodal-pressure element they close by 2760 kg/m^3, and then the grains
+#   interpenetrate instead (overlap 5 % of the box at 2950). The slope of an *unloading* there
+#   is the solid's (test_the_solid_slope_beyond_closure_is_the_solids): pores do not reopen.
 # * unloading is not purely elastic: with the quasi-static stairs 5.9 % (rho_max 2023) and 23 %
 #   (rho_max 2784) of the loading's plastic work is added while unloading (10 % and 18 % with
-#   the continuous reversal), in the lower half of each branch: the first 20 % of the pressure
-#   drop, which gives c, adds 0 and 0.7 % (test_the_top_of_each_unloading_is_elastic). Reverse
-#   yielding on unloading of heavily loaded elastic-plastic spheres is known (Kadin, Kligerman &
-#   Etsion 2006); whether the paper's "unloading is elastic" holds at this compaction is open.
+#   the continuous reversal; measured 2026-12-14 with penalty_scale 1), in the lower half of
+#   each branch: the first 20 % of the pressure drop, which gives c, adds 0 and 0.7 %
+#   (test_the_top_of_each_unloading_is_elastic). Reverse yielding on unloading of heavily
+#   loaded elastic-plastic spheres is known (Kadin, Kligerman & Etsion 2006); whether the
+#   paper's "unloading is elastic" holds at this compaction is open.
 # strict=True: the day the physics passes, xfail turns into a failure, and the marker must go.
-PHYSICS_NOT_YET_QUASI_STATIC = pytest.mark.xfail(
-    strict=True, reason="contact interpenetration beyond closure; re-yielding on unloading "
-                        "(see above)")
+PORES_CLOSE_SLOWLY_IN_LOCKING_TETS = pytest.mark.xfail(
+    strict=True, reason="tet4 locks: pores still close beyond 2680 kg/m^3 (see above)")
+REYIELDING_ON_UNLOADING = pytest.mark.xfail(
+    strict=True, reason="re-yielding in the lower half of each unloading (see above)")
 
 
 @pytest.fixture(scope="module")
@@ -141,7 +147,7 @@ def small_run(tmp_path_factory):
 
 
 @pytest.mark.slow
-@PHYSICS_NOT_YET_QUASI_STATIC
+@PORES_CLOSE_SLOWLY_IN_LOCKING_TETS
 def test_full_closure_gives_the_solid_bulk_response(small_run):
     cfg, _, branches = small_run
     loading = branches.loading
@@ -154,7 +160,25 @@ def test_full_closure_gives_the_solid_bulk_response(small_run):
 
 
 @pytest.mark.slow
-@PHYSICS_NOT_YET_QUASI_STATIC
+def test_the_solid_slope_beyond_closure_is_the_solids(tmp_path):
+    """Unloaded from beyond pore closure (rho_max 2850 kg/m^3, above the solid's 2650), the
+    RVE's c(rho_max) is the compressed solid's sqrt(K/rho) within 3 %: pores do not reopen
+    elastically, so what could soften the slope is the contact's own gap, a compliance in
+    series with every grain. With the previous penalty (penalty_scale 1, max_omega_dt 0.8) it
+    was 5.1 % low here, and 11.4 % low on the 20-grain draft RVE at L/12."""
+    cfg = _small_config(target_density=2850.0, rho_max=[2850.0])
+    mesh = mesh_packing(_cubic_packing(), cfg.mesh)
+    branch = sm.run_protocol(mesh, cfg, tmp_path, log=lambda *_: None).unloading[0]
+    speed = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
+                               cfg.fit.sound_speed_min_points)
+    c_solid = np.sqrt(cfg.material.bulk_modulus / branch.rho_max)
+    assert branch.rho_max > 1.05 * cfg.material.density
+    assert speed.c == pytest.approx(c_solid, rel=0.03), (speed, c_solid)
+    assert speed.error < 0.03 * c_solid
+
+
+@pytest.mark.slow
+@REYIELDING_ON_UNLOADING
 def test_unloading_is_elastic_and_returns_to_zero_pressure(small_run):
     cfg, _, branches = small_run
     for branch, checkpoint in zip(branches.unloading, (2000.0, 2750.0)):

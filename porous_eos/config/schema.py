@@ -13,6 +13,7 @@ from typing import ClassVar, Optional
 
 import yaml
 
+from ..errors import ConfigError
 from .build import build, merge
 
 
@@ -148,7 +149,7 @@ class ContactConfig:
         "stiffness cap: the assembled contact keeps omega * dt_solid <= this (each spring "
         "sqrt(k (1/m_node + 1/m_lightest_node_of_other_body)) * dt_solid <= this/sqrt(2), "
         "dt_solid = min l/c); stable with the springs while fem.time_step_safety <= "
-        "1/sqrt(1 + this^2/4) (0.928 for 0.8)",
+        "1/sqrt(1 + this^2/4) (0.819 for 1.4; a config above it is refused)",
         "-", min=0.0, min_exclusive=True, max=2.0)
     friction: float = spec("Coulomb friction coefficient (static = dynamic); 0 = frictionless",
                            "-", min=0.0, max=2.0)
@@ -377,7 +378,22 @@ class Config:
 
 def build_config(data: dict) -> Config:
     """A validated :class:`Config` from a nested dict of every key."""
-    return build(Config, data, "")
+    config = build(Config, data, "")
+    _check_time_step(config)
+    return config
+
+
+def _check_time_step(config: Config):
+    """The one rule that joins two sections: the contact's springs are stable only while the
+    step keeps the margin that ``contact.max_omega_dt`` leaves (porous_eos.fem.contact)."""
+    from ..fem.contact.setup import time_step_factor    # numba: only once a config is built
+
+    largest = time_step_factor(config.contact.max_omega_dt)
+    if config.fem.time_step_safety > largest:
+        raise ConfigError(
+            f"fem.time_step_safety: {config.fem.time_step_safety:g} must be <= {largest:.3f} "
+            f"with contact.max_omega_dt {config.contact.max_omega_dt:g} "
+            f"(1/sqrt(1 + max_omega_dt^2/4)); lower one of them")
 
 
 def describe(cls=Config, path: str = "") -> list[tuple[str, str, str]]:

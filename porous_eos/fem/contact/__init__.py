@@ -23,7 +23,7 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   the barycentric weights w of q, so forces sum to zero and moments balance. Energy 1/2 k g^2,
   with -dE/dp equal to the force.
 * **Stiffness.** LS-DYNA's rule for a segment of a solid element, k = SLSFAC K A^2 / V (N/m),
-  SLSFAC = ``contact.penalty_scale`` (1.0 by default, presets/defaults/contact.yaml), K the bulk
+  SLSFAC = ``contact.penalty_scale`` (4.0 by default, presets/defaults/contact.yaml), K the bulk
   modulus (Pa), A the face area, V the volume of the tet owning the face; carried by the nodes:
   a node's k is the mean over its own surface faces and stays the same whichever face of the
   other body it meets, so the energy is continuous. Capped so that each spring keeps
@@ -32,7 +32,8 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   of about one slave's worth of weight, so the assembled contact has omega dt_solid <= beta
   (Gershgorin). With the element's stiffest mode at omega_e = 2/dt_solid (dt_solid = min l/c,
   the solid's proven stable step) the squares add, and dt = s dt_solid is stable for
-  s <= :func:`time_step_factor` (beta) = 1/sqrt(1 + beta^2/4): 0.928 for beta = 0.8.
+  s <= :func:`time_step_factor` (beta) = 1/sqrt(1 + beta^2/4): 0.819 for beta = 1.4 (the
+  config refuses a larger ``fem.time_step_safety``).
 * **Friction** (optional, ``contact.friction`` = mu): regularised Coulomb,
   F_t = -mu k g v_t / sqrt(|v_t|^2 + v_eps^2) with v_t the tangential velocity (m/s) of p
   relative to the face point; its dissipated power is integrated into

@@ -1,9 +1,11 @@
 # Defaults of the 'contact' section (SI units). Every key of config.py's ContactConfig has its default here.
 contact:
-  # 10x LS-DYNA's default SLSFAC 0.1: at 0.1 loaded grains interpenetrate and two spheres press
-  # with half the Hertz force; 1.0 matches Hertz (tests/test_contact_solver.py)
-  penalty_scale: 1.0
-  max_omega_dt: 0.8         # covered by fem.time_step_safety <= 1/sqrt(1 + 0.8^2/4) = 0.928
+  # 40x LS-DYNA's default SLSFAC 0.1. The penalty's own gap is a compliance in series with every
+  # grain: beyond pore closure it is what keeps c below sqrt(K/rho) (validation/results/contact/);
+  # at 0.1 two spheres press with half the Hertz force (tests/test_contact_solver.py)
+  penalty_scale: 4.0
+  max_omega_dt: 1.4         # lets the stiffer springs act (at 0.8 the cap binds); needs
+                            #   fem.time_step_safety <= 1/sqrt(1 + 1.4^2/4) = 0.819
   friction: 0.0             # frictionless by default
   friction_velocity: 1.0e-3 # m/s, regularisation of the Coulomb law
   penetration_limit: 0.5    # deepest penetration still in contact, times h

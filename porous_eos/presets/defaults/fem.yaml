@@ -2,7 +2,8 @@
 fem:
   element: tet4                   # tet4 | tet4_nodal_pressure (Bonet & Burton, ELFORM 13)
   nodal_pressure_stabilization: 0.0  # -, element's own pressure weight (tet4_nodal_pressure)
-  time_step_safety: 0.9           # -, of the proven stable step l/c (LS-DYNA TSSFAC default)
+  time_step_safety: 0.8           # -, of the proven stable step l/c; with the contact's cap
+                                  #   (contact.max_omega_dt 1.4) at most 0.819
   min_time_step_ratio: 0.01       # -, a step below 1 % of the first step stops the run
   bulk_viscosity_linear: 0.06     # -, Q1 (LS-DYNA default)
   bulk_viscosity_quadratic: 1.5   # -, Q2 (LS-DYNA default)
