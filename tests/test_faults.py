@@ -219,6 +219,35 @@ def test_unloading_workers_stop_at_their_next_stair_on_sigterm(tmp_path):
     assert not out.exists()
 
 
+def test_unloading_workers_end_with_a_killed_build(tmp_path):
+    """SIGKILL the build's process (no handler runs): the unloading pool's workers go too,
+    within seconds, instead of running their branches on as orphans."""
+    script = tmp_path / "build.py"
+    script.write_text(
+        "import os, time\n"
+        "from porous_eos.simulate import interrupt\n"
+        "def done(label, get):\n"
+        "    print(get(), flush=True)\n"
+        "if __name__ == '__main__':\n"
+        "    interrupt.in_worker_processes(1, [('pid', os.getpid, ()), "
+        "('branch', time.sleep, (120,))], done)\n")
+    build = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        worker = int(build.stdout.readline())
+        os.kill(build.pid, signal.SIGKILL)
+        build.wait()
+        end = time.monotonic() + 15
+        while _alive(worker) and time.monotonic() < end:
+            time.sleep(0.2)
+        orphaned = _alive(worker)
+        if orphaned:
+            os.kill(worker, signal.SIGKILL)
+        assert not orphaned, "the unloading worker outlived its build by 15 s"
+    finally:
+        if build.poll() is None:
+            build.kill()
+
+
 def _alive(pid: int) -> bool:
     """A process that runs (not gone, not a zombie)."""
     try:

@@ -13,8 +13,10 @@ their own SIGINT (a terminal's Ctrl-C reaches the whole process group) like the 
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
+import time
 
 from ..errors import Interrupted
 
@@ -114,14 +116,33 @@ def release_shared_flag() -> None:
     _shared = None
 
 
-def worker_init(flag) -> None:
+#: how often a pool worker checks that the process that started it is still there (s)
+ORPHAN_POLL_SECONDS = 1.0
+
+
+def exit_with_parent(parent: int) -> None:
+    """Make this pool worker exit once the process ``parent`` that started it is gone. A
+    process killed by SIGKILL never shuts its pool down: without this its workers would run
+    their simulations on, orphaned, holding the cores."""
+    threading.Thread(target=_exit_when_orphaned, args=(parent,), daemon=True,
+                     name="exit-with-parent").start()
+
+
+def _exit_when_orphaned(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(ORPHAN_POLL_SECONDS)
+    os._exit(1)
+
+
+def worker_init(flag, parent: int) -> None:
     """Initializer of an unloading worker process: one kernel thread, the main process's
     signal read from ``flag``, the worker's own SIGINT/SIGTERM noted (never raised at once: a
-    worker stops at its next stair)."""
+    worker stops at its next stair), and gone once the build's process ``parent`` is."""
     from ..fem.solver import limit_to_one_thread
 
     global _shared, _deferred, _installed
     limit_to_one_thread()
+    exit_with_parent(parent)
     _shared, _deferred, _installed = flag, 1, True
     for s in SIGNALS:
         signal.signal(s, _handler)
@@ -140,7 +161,7 @@ def in_worker_processes(workers: int, tasks, on_done) -> None:
     mp = multiprocessing.get_context("spawn")
     try:
         with ProcessPoolExecutor(workers, mp_context=mp, initializer=worker_init,
-                                 initargs=(shared_flag(mp),)) as ex:
+                                 initargs=(shared_flag(mp), os.getpid())) as ex:
             futures = {ex.submit(function, *args): label for label, function, args in tasks}
             try:
                 for future in as_completed(futures):

@@ -175,29 +175,14 @@ class _InProcess:
         pass
 
 
-#: how often a pool worker checks that the study's process is still there (s)
-ORPHAN_POLL_SECONDS = 1.0
-
-
 def start_worker(parent: int) -> None:
     """A local pool's worker: numba on one thread, and gone once the study's process ``parent``
-    is. A study killed by SIGTERM or SIGKILL never shuts its pool down: without this its
-    workers would run their simulations on, orphaned, holding the cores."""
-    import threading
-
+    is (a killed study never shuts its pool down)."""
     from ..fem.solver import limit_to_one_thread
+    from ..simulate.interrupt import exit_with_parent
 
     limit_to_one_thread()
-    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
-                     name="exit-with-parent").start()
-
-
-def _exit_with_parent(parent: int) -> None:
-    import time
-
-    while os.getppid() == parent:
-        time.sleep(ORPHAN_POLL_SECONDS)
-    os._exit(1)
+    exit_with_parent(parent)
 
 
 class _LocalPool:
