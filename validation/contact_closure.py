@@ -1,0 +1,151 @@
+"""The solid's slope beyond pore closure against the contact's penalty (issue 21, item 2).
+
+Each case loads an RVE to rho_max = 2850 kg/m^3 (above the solid's 2650), unloads it by the
+default quasi-static stairs and prints c(rho_max) of that branch against the compressed solid's
+sqrt(K/rho_max), with the steps and wall time the case took. A second table follows one loading
+of the cubic packing beyond closure: the box's volume change split into the grains' own
+compression, the pores and the grains' overlap (point sampling), and the contact gaps.
+
+    python validation/contact_closure.py                      # cubic and draft at L/12, ~5 min
+    python validation/contact_closure.py --draft-sizes 12,24  # + the draft at L/24, ~25 min
+
+Cases are (penalty_scale, max_omega_dt); fem.time_step_safety is the largest the cap allows,
+at most 0.9 (porous_eos.fem.contact.time_step_factor).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import tempfile
+import time
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from porous_eos import simulate as sm
+from porous_eos.config import load_config
+from porous_eos.fem.contact import time_step_factor
+from porous_eos.fem.element.tets import tet_volumes
+from porous_eos.fem.state import StopWhen
+from porous_eos.fit import branch_sound_speed
+from porous_eos.meshing import mesh_packing
+from porous_eos.packing import pack
+from porous_eos.packing.model import Packing
+
+CASES = ((1.0, 0.8), (4.0, 0.8), (4.0, 1.4), (10.0, 2.0))
+RHO_MAX = 2850.0      # kg/m^3
+
+
+def cubic_packing(gap=1e-3) -> Packing:
+    """8 spheres on a 2 x 2 x 2 simple cubic lattice, a hair smaller than touching (the
+    packing of tests/test_simulate.py)."""
+    length = 1e-3
+    a = length / 2
+    centres = np.array([[i, j, k] for i in range(2) for j in range(2) for k in range(2)],
+                       float) * a + a / 2
+    return Packing(centres, np.full(8, a / 2 * (1 - gap)), length, seed=0)
+
+
+def case_config(model: str, size: int, scale: float, beta: float, **extra):
+    safety = min(0.9, math.floor(1000 * time_step_factor(beta)) / 1000)
+    over = {"mesh": {"elements_per_box": size, "processes": 1},
+            "fem": {"time_step_safety": safety},
+            "contact": {"penalty_scale": scale, "max_omega_dt": beta},
+            "simulation": {"target_density": RHO_MAX, "rho_max": [RHO_MAX]}}
+    if model == "cubic":    # as the test: no mass scaling, a faster loading
+        over["fem"]["mass_scaling"] = 0.0
+        over["simulation"]["strain_rate"] = 2.0e4
+    for section, values in extra.items():
+        over.setdefault(section, {}).update(values)
+    return load_config("draft", overrides=over)
+
+
+def unloading_speed(model: str, size: int, scale: float, beta: float) -> str:
+    cfg = case_config(model, size, scale, beta)
+    packing = cubic_packing() if model == "cubic" else pack(cfg.packing)
+    mesh = mesh_packing(packing, cfg.mesh)
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as work:
+        branches = sm.run_protocol(mesh, cfg, work, log=lambda *_: None)
+    branch = branches.unloading[0]
+    speed = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
+                               cfg.fit.sound_speed_min_points)
+    c_solid = math.sqrt(cfg.material.bulk_modulus / branch.rho_max)
+    steps = branches.loading.attrs.get("steps", float("nan"))
+    return (f"| {model} | L/{size} | {scale:g} | {beta:g} | {cfg.fem.time_step_safety:g} | "
+            f"{branch.rho_max:.0f} | {branch.pressure[0] / 1e6:.0f} | {speed.c:.0f} ± "
+            f"{speed.error:.0f} | {c_solid:.0f} | {speed.c / c_solid - 1:+.1%} | {steps} | "
+            f"{time.perf_counter() - start:.0f} s |")
+
+
+def occupancy(x, tets, tet_body, lo, hi, rng, n=60000, k=24):
+    """Fractions of the box (lo, hi) inside no grain body and inside two or more."""
+    points = lo + rng.random((n, 3)) * (hi - lo)
+    _, near = cKDTree(x[tets].mean(axis=1)).query(points, k=k)
+    inside = np.zeros((n, k), dtype=bool)
+    for j in range(k):
+        a, b, c, d = (x[tets[near[:, j], i]] for i in range(4))
+        lam = np.linalg.solve(np.stack([b - a, c - a, d - a], axis=2),
+                              (points - a)[..., None])[..., 0]
+        inside[:, j] = (lam >= 0).all(axis=1) & (lam.sum(axis=1) <= 1)
+    bodies = np.where(inside, tet_body[near], -1)
+    count = np.array([len(set(row[row >= 0])) for row in bodies])
+    return float(np.mean(count == 0)), float(np.mean(count >= 2))
+
+
+def volume_split(scale: float, beta: float, size: int = 12):
+    """One loading of the cubic packing to 2950 kg/m^3, stopped every 50 kg/m^3."""
+    cfg = case_config("cubic", size, scale, beta, simulation={"target_density": 2950.0})
+    mesh = mesh_packing(cubic_packing(), cfg.mesh)
+    solver = sm.RunContext.of(mesh, cfg).new_solver(
+        sm.loading_programme(cfg.simulation, mesh.box_length))
+    contact = sm.rve.contact_term(solver)
+    tets, tet_body = mesh.tets, mesh.node_body[mesh.tets[:, 0]]
+    solid_0 = np.abs(tet_volumes(mesh.nodes, tets)).sum()
+    mass = solid_0 * cfg.material.density
+    rng = np.random.default_rng(0)
+    print(f"\npenalty_scale {scale:g}, max_omega_dt {beta:g}, cubic L/{size}:\n")
+    print("| ρ (kg/m³) | wall P (MPa) | grains' P (MPa) | K ln(V0/V) of the grains (MPa) | "
+          "pores | overlap | median gap / h | Σ gap × area / box |")
+    print("|---|---|---|---|---|---|---|---|")
+    for rho in np.arange(2600.0, 2951.0, 50.0):
+        solver.run(StopWhen(density_at_least=rho))
+        state = solver.state
+        volumes = tet_volumes(state.x, tets)
+        solid = volumes.sum()
+        box = solver.box_volume()
+        grain_p = -(state.stress[0] + state.stress[1] + state.stress[2]).dot(volumes) / 3 / solid
+        rec = contact.rec
+        on = rec.active.astype(bool) & (rec.k > 0)
+        gap = np.sqrt(2 * rec.energy[on] / rec.k[on])
+        area = contact.snode_area[contact.cand.run_snode[on]]
+        pores, overlap = occupancy(state.x, tets, tet_body, state.wall_lo, state.wall_hi, rng)
+        print(f"| {mass / box:.0f} | {solver.history.last_row()['pressure'] / 1e6:.0f} | "
+              f"{grain_p / 1e6:.0f} | "
+              f"{cfg.material.bulk_modulus * math.log(solid_0 / solid) / 1e6:.0f} | "
+              f"{pores:.2%} | {overlap:.2%} | {np.median(gap) / contact.element_size:.3f} | "
+              f"{np.sum(gap * area) / box:.2%} |", flush=True)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--draft-sizes", default="12",
+                        help="elements per box of the 20-grain draft cases (comma list)")
+    args = parser.parse_args()
+    print(f"load average {os.getloadavg()[0]:.2f}; {time.strftime('%Y-%m-%d %H:%M')}")
+    print("\n| RVE | h | penalty_scale | max_omega_dt | time_step_safety | ρmax (kg/m³) | "
+          "P(ρmax) (MPa) | c (m/s) | √(K/ρmax) (m/s) | error | loading steps | wall |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for scale, beta in CASES:
+        print(unloading_speed("cubic", 12, scale, beta), flush=True)
+    for size in (int(s) for s in args.draft_sizes.split(",")):
+        for scale, beta in CASES[:3] if size <= 16 else (CASES[0], CASES[2]):
+            print(unloading_speed("draft", size, scale, beta), flush=True)
+    for scale, beta in (CASES[0], CASES[3]):
+        volume_split(scale, beta)
+
+
+if __name__ == "__main__":
+    main()
