@@ -322,11 +322,13 @@ def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method, 
     # once the walls leave the cube (rho < rho_s) it is free, at P = 0, not in tension
     squeezed = exact > 0
     off_curve = np.max(np.abs(branch.pressure - exact)[squeezed]) / branch.pressure[0]
-    if method == "continuous":
-        assert off_curve > 0.05 or abs(c / c_exact - 1) > 0.05
-        return
     allowed = 2e-3 if stairs == "paper" else \
         cfg.simulation.unloading.hold_tolerance * max(cfg.simulation.unloading.stair_drops)
+    if method == "continuous":
+        # it fails both bars the quasi-static branches meet (measured: 3.6 % off the curve, c
+        # 2.6 % off, at fem.time_step_safety 0.8)
+        assert off_curve > allowed and abs(c / c_exact - 1) > 0.01, (off_curve, c / c_exact)
+        return
     assert off_curve < allowed and squeezed.sum() >= 5
     assert c == pytest.approx(c_exact, rel=0.01)
     assert branch.pressure[-1] <= cfg.simulation.unloading.end_fraction * branch.pressure[0]
