@@ -124,7 +124,8 @@ def test_time_step_is_the_proven_stable_bound():
     settings = fem()
     solver = FemSolver(mesh, QUARTZ, WallProgramme.triaxial(0.0), settings)
     solver.step()
-    expected = settings.time_step_safety * characteristic_length(mesh.nodes, mesh.tets).min() / QUARTZ.wave_speed
+    length = characteristic_length(mesh.nodes, mesh.tets).min()
+    expected = settings.time_step_safety * length / QUARTZ.wave_speed
     assert solver.state.dt == pytest.approx(expected, rel=1e-12)
 
 

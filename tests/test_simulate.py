@@ -115,14 +115,15 @@ def _small_config(**simulation):
 
 
 # Known defects, kept visible (measured on this 8-sphere cubic packing, h = L/12, sigma_y 40 MPa,
-# beta 400 MPa, contact.penalty_scale 4; the grains no longer rattle: kinetic/wall work < 0.1 %):
+# beta 400 MPa; the grains no longer rattle: kinetic/wall work < 0.1 %):
 # * the *loading* slope at 2680-2750 kg/m^3 is 25 % below sqrt(K/rho) because pores are still
 #   closing there: point sampling finds 2.8 % of the box empty at 2700 kg/m^3 and 1.7 % at 2800,
-#   at 1.5-2.4 GPa, 40x sigma_y. The grains' own pressure equals K ln(V0/V) of their volume
-#   within 3 %, so the elements compress correctly; the constant-strain tet cannot flow into a
-#   pore corner without changing its volume (it locks), so the pores close only as the solid
-#   compresses. With the nodal-pressure element they close by 2760 kg/m^3, and then the grains
-#   interpenetrate instead (overlap 5 % of the box at 2950). The slope of an *unloading* there
+#   at 1.4-2.4 GPa, 40x sigma_y, with penalty_scale 1 and 10 alike (validation/contact_closure.py).
+#   The grains' own pressure equals K ln(V0/V) of their volume within 2-4 %, so the elements
+#   compress correctly; the constant-strain tet cannot flow into a pore corner without changing
+#   its volume (it locks), so the pores close only as the solid compresses. With the
+#   nodal-pressure element they close by 2760 kg/m^3, and then the grains interpenetrate
+#   instead (their volume exceeds the box's by 5 % at 2950). The slope of an *unloading* there
 #   is the solid's (test_the_solid_slope_beyond_closure_is_the_solids): pores do not reopen.
 # * unloading is not purely elastic: with the quasi-static stairs 5.9 % (rho_max 2023) and 23 %
 #   (rho_max 2784) of the loading's plastic work is added while unloading (10 % and 18 % with
@@ -165,7 +166,7 @@ def test_the_solid_slope_beyond_closure_is_the_solids(tmp_path):
     RVE's c(rho_max) is the compressed solid's sqrt(K/rho) within 3 %: pores do not reopen
     elastically, so what could soften the slope is the contact's own gap, a compliance in
     series with every grain. With the previous penalty (penalty_scale 1, max_omega_dt 0.8) it
-    was 5.1 % low here, and 11.4 % low on the 20-grain draft RVE at L/12."""
+    was 5.1 % low here, and 11.7 % low on the 20-grain draft RVE at L/12."""
     cfg = _small_config(target_density=2850.0, rho_max=[2850.0])
     mesh = mesh_packing(_cubic_packing(), cfg.mesh)
     branch = sm.run_protocol(mesh, cfg, tmp_path, log=lambda *_: None).unloading[0]
