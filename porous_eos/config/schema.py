@@ -7,6 +7,7 @@ presets/defaults/<section>.yaml.
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 from dataclasses import dataclass, field
 from typing import ClassVar, Optional
@@ -383,11 +384,16 @@ def build_config(data: dict) -> Config:
     return config
 
 
+def time_step_factor(max_omega_dt: float) -> float:
+    """Largest fem.time_step_safety that keeps the solver stable with the contact when its
+    springs obey the cap with beta = max_omega_dt: 1/sqrt(1 + beta^2/4) (the contract in
+    :mod:`porous_eos.fem.contact`, which re-exports this)."""
+    return 1.0 / math.sqrt(1.0 + 0.25 * max_omega_dt ** 2)
+
+
 def _check_time_step(config: Config):
     """The one rule that joins two sections: the contact's springs are stable only while the
     step keeps the margin that ``contact.max_omega_dt`` leaves (porous_eos.fem.contact)."""
-    from ..fem.contact.setup import time_step_factor    # numba: only once a config is built
-
     largest = time_step_factor(config.contact.max_omega_dt)
     if config.fem.time_step_safety > largest:
         raise ConfigError(

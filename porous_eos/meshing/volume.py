@@ -2,12 +2,12 @@
 
 A faceted sphere's chords cut inside it, so a mesh holds less solid than its packing, the less
 the finer it is: without a correction the initial density, and with it the whole loading curve,
-moves with h. Here each body's spherical-surface
-nodes move outward, along the radius from the grain's centre, until the body's tet volume equals
-its *target*: the exact volume of its piece (sphere image ∩ cube, see :mod:`.geometry`), times
-one factor for all bodies that puts back the dropped slivers and deepened cuts spread evenly,
-rather than on the few pieces they come from, which would have to bulge for it. The targets add up to the packing's solid volume, so every mesh size starts from the
-packing's porosity.
+moves with h. Here each body's spherical-surface nodes move outward, along the radius from the
+grain's centre, until the body's tet volume equals its *target*: the exact volume of its piece
+(sphere image ∩ cube, see :mod:`.geometry`), times one factor for all bodies that puts back
+the dropped slivers and deepened cuts spread evenly, rather than on the few pieces they come
+from, which would have to bulge for it. The targets add up to the packing's solid volume, so
+every mesh size starts from the packing's porosity.
 
 Constraints, why:
 

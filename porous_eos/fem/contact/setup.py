@@ -8,14 +8,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ...config.schema import time_step_factor  # noqa: F401 (the config checks it; one home)
 from ..element import tet_volumes
-
-
-def time_step_factor(max_omega_dt: float) -> float:
-    """Largest fem.time_step_safety that keeps the solver stable with the contact when its
-    springs obey the cap with beta = max_omega_dt: 1/sqrt(1 + beta^2/4) (the contract in
-    :mod:`porous_eos.fem.contact`)."""
-    return 1.0 / math.sqrt(1.0 + 0.25 * max_omega_dt ** 2)
 
 
 class Surface(NamedTuple):

@@ -283,9 +283,10 @@ def element_pass(x, v, tets, vol0, stress, eps_p, p_nodal, nodal_weight, dt_prev
     nodal pressures ``p_nodal`` (nodal-averaged pressure tet); w in (0, 1): the stabilized
     nodal-pressure tet, w p_nodal_mean + (1 - w) K ln(V0/V) with the element's own current
     volume V (total form: a rate-form own pressure would start each step from the blended one
-    and lose its history), which keeps single elements from collapsing. ``bounds`` splits the tets into
-    chunks, one per thread and force buffer; ``out[c]`` receives the chunk's sums (OUT_*). The
-    split is fixed, so results do not depend on scheduling: a rerun is bit-identical.
+    and lose its history), which keeps single elements from collapsing. ``bounds`` splits the
+    tets into chunks, one per thread and force buffer; ``out[c]`` receives the chunk's sums
+    (OUT_*). The split is fixed, so results do not depend on scheduling: a rerun is
+    bit-identical.
 
     Each chunk runs in blocks of BLOCK tets, in three loops: a scalar gather of the block's node
     and element data into the scratch rows S, the branch-free element math over the lanes
