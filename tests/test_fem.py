@@ -198,3 +198,46 @@ def test_boundary_faces_are_outward_and_renumbering_keeps_body_fields():
     out, _, _ = morton_renumbered(mesh)
     np.testing.assert_array_equal(out.body_shift, mesh.body_shift)
     np.testing.assert_array_equal(out.body_sphere, mesh.body_sphere)
+
+
+#: one solver run printed exactly (hex floats): the state and every energy after 60 steps
+_EXACT_RUN = """
+import dataclasses, numpy as np
+from porous_eos.config import load_config
+from porous_eos.fem.material import Material
+from porous_eos.fem.solver import FemSolver, StopWhen
+from porous_eos.fem.walls import WallProgramme
+from porous_eos.meshing.box import box_tet_mesh
+cfg = load_config()
+mesh = box_tet_mesh(6, 1e-3, jitter=0.25, seed=0)
+x = mesh.nodes / 1e-3
+v0 = 3.0 * np.column_stack([-x[:, 0] + x[:, 1], -x[:, 1] - 0.5 * x[:, 2], -x[:, 2]])
+solver = FemSolver(mesh, Material.from_config(cfg.material), WallProgramme.triaxial(2.0),
+                   cfg.fem, chunks=2, initial_velocity=v0)
+solver.damping = 0.7
+solver.run(StopWhen(steps=60))
+s = solver.state
+for name in ("x", "v", "stress", "eps_p", "energy", "wall_force"):
+    print(name, [float(value).hex() for value in np.ravel(getattr(s, name))[::7]])
+"""
+
+
+def test_kernels_compiled_now_and_loaded_from_the_cache_give_the_same_bits(tmp_path):
+    """numba optimises a kernel it has just compiled and one it loads from its cache
+    differently (numba issue 10617). Where that let LLVM re-split a sum, the energies of a
+    resumed build differed from the uninterrupted one's in the last bits (the kernels' sums
+    are now ordered: element/kernel.py ORDERED_OPTIONS)."""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    runs = [subprocess.run([sys.executable, "-c", _EXACT_RUN], env=env, capture_output=True,
+                           text=True, timeout=600) for _ in range(2)]
+    for run in runs:
+        assert run.returncode == 0, run.stderr[-2000:]
+    assert any((tmp_path / "numba-cache").rglob("*.nbc")), "the first run cached no kernel"
+    fresh, cached = (dict(line.split(" ", 1) for line in run.stdout.splitlines())
+                     for run in runs)
+    assert fresh.keys() == {"x", "v", "stress", "eps_p", "energy", "wall_force"}
+    for name in fresh:
+        assert fresh[name] == cached[name], name

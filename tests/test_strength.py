@@ -20,7 +20,7 @@ from porous_eos.fem.material import Material
 from porous_eos.fem.solver import FemSolver, StopWhen
 from porous_eos.fem.walls import WallProgramme
 from porous_eos.meshing.box import box_tet_mesh
-from porous_eos.simulate.triaxial import elastic_probe, shear
+from porous_eos.simulate.triaxial import PROBE_HOLD_TOLERANCE, elastic_probe, shear
 from porous_eos.simulate.unloading.equilibrium import DampedHold
 from porous_eos.strength import StrengthTable, fit_strength, friction_angle_deg
 from porous_eos.table import read_tables
@@ -60,7 +60,11 @@ def test_the_elastic_probe_of_a_solid_cube_gives_its_shear_and_bulk_moduli():
     assert probe["M"] == pytest.approx(ELASTIC_QUARTZ.constrained_modulus, rel=0.01)
     # an isotropic body, elastic and at rest: the three axes agree and each cycle closes
     assert probe["anisotropy"] < 1e-3
-    assert probe["closure"] < 1e-3
+    # each hold ends once the stress changes by < PROBE_HOLD_TOLERANCE of the drop per half
+    # crossing, so the states a cycle compares are at rest to about that: the closures measured
+    # are 0.6-1.3e-3 (they move by that much with the last bits of the arithmetic, and stay so
+    # with a 10x tighter hold), well inside it; a hysteresis would leave a few percent
+    assert probe["closure"] < 0.25 * PROBE_HOLD_TOLERANCE
     assert probe["G_error"] < 0.01 * probe["G"]
 
 

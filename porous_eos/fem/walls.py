@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .element import KERNEL_OPTIONS, THREE
+from .element import ORDERED_OPTIONS, THREE
 
 N_WALLS = 6
 #: columns of the per-chunk output of :func:`nodal_update`: 6 wall forces, kinetic energy, work
@@ -105,7 +105,7 @@ def axis_stresses(forces: np.ndarray, lo: np.ndarray, hi: np.ndarray, active) ->
     return out
 
 
-@njit(parallel=True, **KERNEL_OPTIONS)
+@njit(parallel=True, **ORDERED_OPTIONS)   # its sums: energies, wall forces
 def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wall_lo, wall_hi,
                  wall_on, bounds, out, damping=0.0):
     """Central-difference update of the nodes from time n to n+1, with the wall constraints.

@@ -17,6 +17,11 @@ from numba import njit, prange
 #: fastmath without 'nnan'/'ninf' so that NaN checks stay meaningful.
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 KERNEL_OPTIONS = dict(cache=True, fastmath=FASTMATH, error_model="numpy")
+#: the same without 'reassoc', for the kernels' sums: with it LLVM may split a sum into partial
+#: sums, and code numba compiles fresh and code it loads from its cache are not optimised alike
+#: (numba issue 10617), so energies differed in the last bits between the two (a resumed run
+#: against an uninterrupted one)
+ORDERED_OPTIONS = dict(cache=True, fastmath=FASTMATH - {"reassoc"}, error_model="numpy")
 
 #: elements gathered per block in the element pass (>= 16 vectorises, 8 only unrolls)
 BLOCK = 32
@@ -43,8 +48,8 @@ def chunk_bounds(n: int, chunks: int) -> np.ndarray:
 # gives up on, and min() reductions and log() block it too (hence the reductions in the scatter
 # loop and the rate-form pressure).
 R_X, R_V, R_SIG, R_EP, R_VOL0, R_PN, R_F = 0, 12, 24, 30, 31, 32, 33
-R_DT, R_RATIO, R_MASK, R_RHO = 45, 46, 47, 48
-N_ROWS = 49
+R_DT, R_RATIO, R_MASK, R_RHO, R_W = 45, 46, 47, 48, 49
+N_ROWS = 52
 #: unsigned index constants: mixing np.uintp with a signed int gives a float in numba
 ONE, TWO, THREE = np.uintp(1), np.uintp(2), np.uintp(3)
 
@@ -59,9 +64,6 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
     M = K + 4.0 * G / 3.0
     two_g_dt = 2.0 * G * dt_prev
     k_dt = K * dt_prev
-    w_int = 0.0
-    w_pl = 0.0
-    w_visc = 0.0
     for lane in range(BLOCK):
         # mid-step geometry -> velocity gradient L = sum_a v_a (x) grad N_a
         vx0 = S[(R_V + 0) * BLOCK + lane]
@@ -228,15 +230,15 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
         mask = S[R_MASK * BLOCK + lane]
         power = ((oxx + nxx) * dxx + (oyy + nyy) * dyy + (ozz + nzz) * dzz
                  + 2.0 * ((oxy + nxy) * dxy + (oyz + nyz) * dyz + (ozx + nzx) * dzx))
-        w_int += mask * 0.5 * power * vol_mid * dt_prev
-        w_pl += mask * vol_mid * dep * (flow + 0.5 * hardening * dep)
+        S[R_W * BLOCK + lane] = mask * 0.5 * power * vol_mid * dt_prev
+        S[(R_W + 1) * BLOCK + lane] = mask * vol_mid * dep * (flow + 0.5 * hardening * dep)
         # bulk viscosity (compression only) and the stable step
         rho_cur = rho * S[R_RHO * BLOCK + lane] / ratio   # mass-scaled density
         c_wave = np.sqrt(M / rho_cur)
         compress = min(tr_d, 0.0)
         q_visc = rho_cur * length * (q2 * length * compress * compress
                                      - q1 * c_wave * compress)
-        w_visc -= mask * q_visc * tr_d * vol_mid * dt_prev
+        S[(R_W + 2) * BLOCK + lane] = -mask * q_visc * tr_d * vol_mid * dt_prev
         # the viscosity's share of the step, in compression only (as q itself)
         q_speed = (q1 * c_wave - q2 * length * compress) * (compress < 0.0)
         S[R_DT * BLOCK + lane] = length / (q_speed + np.sqrt(q_speed * q_speed
@@ -262,7 +264,23 @@ def element_block(S, hd, dt_prev, K, G, rho, yield_stress, hardening, q1, q2, no
         S[(R_F + 9) * BLOCK + lane] = fxx * g3x + fxy * g3y + fzx * g3z
         S[(R_F + 10) * BLOCK + lane] = fxy * g3x + fyy * g3y + fyz * g3z
         S[(R_F + 11) * BLOCK + lane] = fzx * g3x + fyz * g3y + fzz * g3z
-    return w_int, w_pl, w_visc
+    return _lane_sum(S, R_W), _lane_sum(S, R_W + 1), _lane_sum(S, R_W + 2)
+
+
+@njit(**ORDERED_OPTIONS)
+def _lane_sum(S, row):
+    """Sum of one row's lanes in a fixed order (four interleaved partial sums, then pairwise):
+    the same bits whatever LLVM makes of the code around it."""
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    d = 0.0
+    for lane in range(0, BLOCK, 4):
+        a += S[row * BLOCK + lane]
+        b += S[row * BLOCK + lane + 1]
+        c += S[row * BLOCK + lane + 2]
+        d += S[row * BLOCK + lane + 3]
+    return (a + b) + (c + d)
 
 
 @njit(parallel=True, **KERNEL_OPTIONS)
