@@ -296,6 +296,97 @@ def test_the_spread_round_trips_and_every_text_exporter_prints_it(tmp_path):
     np.testing.assert_array_equal(read_tables(out).spread["loading"], tables.spread["loading"])
 
 
+def _synthetic_eos_file(path, cfg, rho0, *, spread=None, error=None, study_seeds=None):
+    """An EOS file of synthetic branches from rho0, with the given bands (fractions of the
+    values); a realization study's file when ``study_seeds``."""
+    fitted = fit_branches(synthetic_branches(rho0=rho0, points=400), cfg.fit)
+    bands = {name: {"loading": f * fitted.loading_pressure, "sound_speed": f * fitted.c_curve_c,
+                    "unloading": f * fitted.surface_pressure}
+             for name, f in (("spread", spread), ("discretization_error", error)) if f}
+    tables = dataclasses.replace(fitted, **bands)
+    packing = Packing(centers=[[0.1, 0.1, 0.1]], radii=[0.1], box_length=1.0, seed=1)
+    write_eos_file(path, config=cfg, packing=packing, mesh_summary={"n_tets": 1},
+                   branches=synthetic_branches(rho0=rho0, points=400), tables=tables)
+    if study_seeds:
+        with h5py.File(path, "r+") as f:
+            f.create_group("study").attrs.update(study="realizations",
+                                                 seeds=str(list(study_seeds)))
+    return tables
+
+
+def test_add_spread_moves_a_studys_spread_into_a_build_of_the_same_model(tmp_path):
+    """Inside the study's densities the build gets the study's spread in Pa at equal density;
+    below them, the study's relative spread at its end; nothing else in the file changes;
+    validate then combines it with the discretization error in quadrature."""
+    from porous_eos.validation.sjobo import compare, model_from_eos_file
+
+    cfg = load_config("draft")
+    study_cfg = load_config("draft", overrides={"packing": {"seed": 5},
+                                                "simulation": {"rho_max": [1900.0, 2100.0]}})
+    study = _synthetic_eos_file(tmp_path / "study.h5", study_cfg, 1660.0, spread=0.04,
+                                study_seeds=range(1, 10))
+    build = _synthetic_eos_file(tmp_path / "build.h5", cfg, 1640.0, error=0.03)
+    done = CliRunner().invoke(cli, ["add-spread", str(tmp_path / "build.h5"), "--realizations",
+                                    str(tmp_path / "study.h5"), "--out",
+                                    str(tmp_path / "both.h5")])
+    assert done.exit_code == 0, done.output
+    assert "9 realizations' 1-sigma spread" in done.output
+    both = read_eos_file(tmp_path / "both.h5")
+    rho, got = build.loading_density, both.tables.spread["loading"]
+    inside = rho >= study.loading_density[0]
+    np.testing.assert_allclose(got[inside], np.interp(rho[inside], study.loading_density,
+                                                      study.spread["loading"]), rtol=1e-12)
+    assert np.any(~inside)
+    np.testing.assert_allclose(got[~inside], 0.04 * np.abs(build.loading_pressure[~inside]),
+                               rtol=1e-9, atol=1e-9 * build.loading_pressure.max())
+    assert both.quality["realizations"] == Quantity(9.0, "1")
+    before, after = _contents_of(tmp_path / "build.h5"), _contents_of(tmp_path / "both.h5")
+    changed = {k for k in after if k not in before or not np.array_equal(before[k], after[k])}
+    assert changed == {f"table/{t}/spread" for t in ("loading", "sound_speed", "unloading")} \
+        | {"quality/realizations"}
+    model = model_from_eos_file(tmp_path / "both.h5")
+    assert model.uncertainty_sources == ("discretization", "realizations")
+    at = np.searchsorted(model.loading_density, 2200.0)
+    np.testing.assert_allclose(model.loading_uncertainty[at], np.hypot(
+        0.03 * model.loading_pressure[at], np.interp(model.loading_density[at],
+                                                     study.loading_density,
+                                                     study.spread["loading"])), rtol=1e-9)
+    metrics = compare(model)
+    by_source = metrics["loading_model_uncertainty_by_source"]
+    assert set(by_source) == {"discretization", "realizations"}
+    for rho, error in by_source["discretization"].items():
+        assert error == pytest.approx(0.03, rel=1e-6), rho
+    for rho in by_source["discretization"]:
+        # (the combined band is interpolated after the quadrature sum, the parts before it)
+        assert metrics["loading_model_uncertainty"][rho] == pytest.approx(
+            np.hypot(by_source["discretization"][rho], by_source["realizations"][rho]),
+            rel=1e-4)
+
+
+def test_add_spread_refuses_a_study_of_another_model_in_one_line(tmp_path):
+    cfg = load_config("draft")
+    _synthetic_eos_file(tmp_path / "study.h5", load_config("standard"), 1660.0, spread=0.04,
+                        study_seeds=range(1, 10))
+    _synthetic_eos_file(tmp_path / "build.h5", cfg, 1640.0)
+    for study, message in ((tmp_path / "study.h5", "add-spread: mesh.elements_per_box is 12 in "
+                            "build.h5 but 24 in study.h5"),
+                           (tmp_path / "build.h5", "not a realization study's file")):
+        done = CliRunner().invoke(cli, ["add-spread", str(tmp_path / "build.h5"),
+                                        "--realizations", str(study)])
+        assert done.exit_code == 2, done.output
+        (line,) = done.output.strip().splitlines()
+        assert message in line, line
+    assert "spread" not in h5py.File(tmp_path / "build.h5", "r")["table/loading"]
+
+
+def _contents_of(path) -> dict:
+    out = {}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda name, obj: out.__setitem__(name, obj[()])
+                     if isinstance(obj, h5py.Dataset) else None)
+    return out
+
+
 # ---- command line -----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("args, message", [

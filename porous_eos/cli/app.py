@@ -9,7 +9,7 @@ import click
 from .. import __version__
 from .common import UserErrorGroup
 from .config import config_cmd
-from .eos_file import export_cmd, hugoniot_cmd, plot_cmd, validate_cmd
+from .eos_file import add_spread_cmd, export_cmd, hugoniot_cmd, plot_cmd, validate_cmd
 from .stages import build_cmd, mesh_cmd, pack_cmd, simulate_cmd
 from .studies import calibrate_cmd, study_group
 
@@ -24,7 +24,7 @@ def cli():
 
 
 for command in (config_cmd, pack_cmd, mesh_cmd, simulate_cmd, build_cmd, export_cmd, plot_cmd,
-                validate_cmd, hugoniot_cmd, study_group, calibrate_cmd):
+                validate_cmd, add_spread_cmd, hugoniot_cmd, study_group, calibrate_cmd):
     cli.add_command(command)
 
 

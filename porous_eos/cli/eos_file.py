@@ -122,3 +122,21 @@ def hugoniot_cmd(eos_file, out_dir, points):
                f"{h.particle_velocity.max():.0f} m/s"
                + (f"; {split} states need more than one wave" if split else "")
                + f" -> {out / 'hugoniot.csv'}, {out / 'hugoniot.png'}")
+
+
+@click.command("add-spread")
+@click.argument("eos_file", type=click.Path(dir_okay=False))
+@click.option("--realizations", "study_file", required=True, type=click.Path(dir_okay=False),
+              help="A `porous-eos study realizations` file of the same model (.h5).")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="Write the result here (default: EOS_FILE, replaced atomically).")
+def add_spread_cmd(eos_file, study_file, out):
+    """Give EOS_FILE the realization spread of a study of the same model (/table/*/spread):
+    validate and export then state both the discretization error and the spread."""
+    from ..studies.spread_transfer import add_realization_spread
+
+    done = add_realization_spread(eos_file, study_file, out)
+    click.echo(f"add-spread: {done['realizations']} realizations' 1-sigma spread -> "
+               f"{done['out']} (/table/*/spread): up to {done['loading_relative_max']:.1%} of "
+               f"the loading pressure and {done['sound_speed_relative_max']:.1%} of c, where "
+               "each is above 5 % of its largest value")

@@ -98,6 +98,8 @@ class ModelEos:
     loading_uncertainty: np.ndarray | None = None
     sound_speed_uncertainty: np.ndarray | None = None
     uncertainty_sources: tuple[str, ...] = ()
+    #: each source's own bands: {source: (loading band, sound-speed band)}, same units
+    uncertainty_parts: dict = field(default_factory=dict)
 
 #: the zoomed loading panel: the measured range, on a log pressure axis
 ZOOM_DENSITY = (1650.0, 2350.0)
@@ -173,21 +175,27 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
 
 
 def _add_uncertainty(out: dict, model: ModelEos, data: Sjobo, to_model: float) -> None:
-    """The model's own relative uncertainty at each measured point, beside its error."""
+    """The model's own relative uncertainty at each measured point, beside its error: the
+    sources combined (``*_model_uncertainty``) and each one alone (``*_model_uncertainty_by_
+    source``)."""
     out["model_uncertainty_sources"] = list(model.uncertainty_sources)
-    for name, band, x, y, points in (
+    for k, (name, band, x, y, points) in enumerate((
             ("loading", model.loading_uncertainty, model.loading_density,
              model.loading_pressure, data.loading),
             ("sound_speed", model.sound_speed_uncertainty, model.rho_max, model.sound_speed,
-             data.sound_speed)):
+             data.sound_speed))):
         meas = points.where("measured")
-        if band is None:
-            out[f"{name}_model_uncertainty"] = None
-            continue
         rho = points.density[meas] * to_model
-        with np.errstate(divide="ignore", invalid="ignore"):
-            relative = _interp_or_nan(rho, x, band) / _interp_or_nan(rho, x, y)
-        out[f"{name}_model_uncertainty"] = _keyed(points.density[meas], relative)
+
+        def relative(values):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return _keyed(points.density[meas],
+                              _interp_or_nan(rho, x, values) / _interp_or_nan(rho, x, y))
+
+        out[f"{name}_model_uncertainty"] = None if band is None else relative(band)
+        out[f"{name}_model_uncertainty_by_source"] = {
+            source: relative(bands[k]) for source, bands in model.uncertainty_parts.items()
+            if bands[k] is not None}
 
 
 def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
@@ -297,16 +305,16 @@ def model_from_eos_file(path) -> ModelEos:
     keep = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
     bands = [(name, source) for name, source in
              (("discretization", t.discretization_error), ("realizations", t.spread)) if source]
+    parts = {name: (b["loading"][keep] if "loading" in b else None,
+                    np.interp(t.sound_speed_rho_max, t.c_curve_density, b["sound_speed"])
+                    if "sound_speed" in b else None) for name, b in bands}
     loading_band = speed_band = None
     if bands:
-        loading_band = np.sqrt(sum(np.square(b["loading"][keep]) for _, b in bands
-                                   if "loading" in b))
-        speed_band = np.sqrt(sum(np.square(np.interp(t.sound_speed_rho_max, t.c_curve_density,
-                                                     b["sound_speed"]))
-                                 for _, b in bands if "sound_speed" in b))
+        loading_band = np.sqrt(sum(np.square(lb) for lb, _ in parts.values() if lb is not None))
+        speed_band = np.sqrt(sum(np.square(sb) for _, sb in parts.values() if sb is not None))
     return ModelEos(
         loading_uncertainty=loading_band, sound_speed_uncertainty=speed_band,
-        uncertainty_sources=tuple(name for name, _ in bands),
+        uncertainty_sources=tuple(name for name, _ in bands), uncertainty_parts=parts,
         loading_density=t.loading_density[keep], loading_pressure=t.loading_pressure[keep],
         rho_max=np.asarray(t.sound_speed_rho_max), sound_speed=np.asarray(t.sound_speed_c),
         sound_speed_error=np.asarray(t.sound_speed_c_error),
