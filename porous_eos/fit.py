@@ -18,7 +18,12 @@ Sound speed c(rho_max) (paper eq. 5, c^2 = dP/drho at the start of each unloadin
     ``fit.sound_speed_min_points`` samples); c = sqrt(s). Error estimate: twice the difference
     between the c fitted over X and over X/2 (when the slope changes linearly along the branch,
     the fit over X misses the initial slope by about that much: the curvature term) plus the
-    regression standard error of c (sigma_s / 2c). c(rho_max) is then made non-decreasing by
+    regression standard error of c (sigma_s / 2c) plus the creep term: a loose RVE at rest
+    still creeps, so the pressure drop of those samples holds the creep of their time span
+    and the scatter of a state at rest; with the trend r (Pa/s) and scatter s (Pa) measured at
+    rho_max (the quasi-static unloading's top hold) and the samples' drop dP over their span
+    dt, a share x = (|r| dt + sqrt(2) s) / dP of the drop may be creep, and c is off by up to
+    c (1 - sqrt(1 - x)) (all of c once x >= 1). c(rho_max) is then made non-decreasing by
     isotonic regression weighted by 1/error^2.
 
 Unloading surface P(rho, rho_max) and the reload rule
@@ -138,8 +143,9 @@ class SoundSpeed:
     c: float          # m/s, over the first X of the pressure drop
     c_half: float     # m/s, over the first X/2
     stderr: float     # m/s, regression standard error of c
-    error: float      # m/s, 2 |c - c_half| + stderr
+    error: float      # m/s, 2 |c - c_half| + stderr + creep
     points: int
+    creep: float = 0.0  # m/s, what the RVE's creep at rest can have added to c (module doc)
 
 
 def _slope_fit(rho, p):
@@ -178,7 +184,27 @@ def branch_sound_speed(branch: Branch, fraction: float, min_points: int) -> Soun
 
     c, se, n = c_over(fraction)
     c_half, _, _ = c_over(fraction / 2.0)
-    return SoundSpeed(branch.rho_max, c, c_half, se, 2.0 * abs(c - c_half) + se, n)
+    creep = creep_error(branch, c, n)
+    return SoundSpeed(branch.rho_max, c, c_half, se, 2.0 * abs(c - c_half) + se + creep, n,
+                      creep)
+
+
+def creep_error(branch: Branch, c: float, n: int) -> float:
+    """The error of c that the RVE's creep at rest leaves (module doc): the pressure's trend
+    and scatter at ρmax (the branch's ``top_drift_rate_Pa_s``, ``top_scatter_Pa``, from the
+    quasi-static unloading's top hold) against the drop of the n points c is fitted on; 0
+    for a branch without them."""
+    rate = branch.attrs.get("top_drift_rate_Pa_s")
+    scatter = branch.attrs.get("top_scatter_Pa")
+    if rate is None or scatter is None:
+        return 0.0
+    drop = float(branch.pressure[0] - branch.pressure[n - 1])
+    span = float(branch.time[n - 1] - branch.time[0])
+    if not drop > 0:
+        return float("inf")
+    # the share of the drop that creep and scatter can be: c^2 is off by that share of it
+    share = (abs(rate) * span + np.sqrt(2.0) * scatter) / drop
+    return c * (1.0 - np.sqrt(max(0.0, 1.0 - share)))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -121,6 +121,34 @@ def test_sound_speed_error_covers_curvature_at_unloading_start(cfg):
     assert abs(s.c - c0) <= s.error < 0.1 * c0
 
 
+@pytest.mark.parametrize("rate_fraction", [0.05, 0.2])
+def test_sound_speed_error_covers_the_creep_of_a_state_at_rest(rate_fraction):
+    """A loose RVE at rest still creeps: the pressure of each branch point holds its elastic
+    drop and the creep since rho_max. With the trend and scatter measured at rho_max in the
+    branch (the quasi-static unloading's top hold), the error covers the c that creep gives;
+    without them the old error (curvature + regression) claims a c it cannot have."""
+    c0, top, span = 1500.0, 5.0e6, 5.0e-6
+    d = np.array([0.0, 0.05, 0.1, 0.15, 0.2, 0.8, 1.6]) * top / c0 ** 2   # 20 % in 4 stairs
+    t = np.linspace(0.0, span, len(d))
+    rate = -rate_fraction * top / span            # Pa/s: the creep over the span, of P
+    creeping = Branch(time=t, density=2000.0 - d, pressure=top - c0 ** 2 * d + rate * t,
+                      rho_max=2000.0)
+    plain = branch_sound_speed(creeping, 0.2, 4)
+    assert abs(plain.c - c0) > plain.error     # the creep passes for a stiffer branch
+    creeping.attrs.update(top_drift_rate_Pa_s=rate, top_scatter_Pa=0.0)
+    measured = branch_sound_speed(creeping, 0.2, 4)
+    assert measured.c == plain.c and measured.creep > 0
+    assert abs(measured.c - c0) <= measured.error * (1 + 1e-9)   # exactly, for a linear creep
+    # a linear creep is all of the error: c^2 less the creep's share of the drop is c0^2
+    assert measured.c - measured.creep == pytest.approx(c0, rel=1e-9)
+    # a scatter at rest widens it: sqrt(2) s more of the drop may be creep
+    creeping.attrs.update(top_scatter_Pa=0.01 * top)
+    drop = creeping.pressure[0] - creeping.pressure[measured.points - 1]
+    share = (abs(rate) * (t[measured.points - 1] - t[0]) + np.sqrt(2.0) * 0.01 * top) / drop
+    assert branch_sound_speed(creeping, 0.2, 4).creep == pytest.approx(
+        measured.c * (1 - np.sqrt(1 - share)), rel=1e-12)
+
+
 def test_sound_speed_made_monotone_when_a_branch_is_softer(cfg):
     speeds = [500.0, 700.0, 650.0, 900.0]                 # third branch softer than second
     b = synthetic_branches(rho0=RHO0, a=A, b=B, rho_max=(1900.0, 2100.0, 2300.0, 2500.0),

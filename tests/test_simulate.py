@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import types
+
 import numpy as np
 import pytest
 
@@ -340,6 +342,65 @@ def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method, 
     # measured 0.12 % with the paper's stairs; 1.3 % with the defaults', all of it in the one
     # 35 % stair that releases half the elastic energy within a crossing (the issue's bar: 2 %)
     assert branch.energy_balance_error() < (0.01 if stairs == "paper" else 0.02)
+
+
+class _ScriptedRve:
+    """What hold_at_top uses of a solver, with a pressure history given as a function of
+    time: a creep that decays as exp(-t / tau) and a swing of its slow motion."""
+
+    def __init__(self, p):
+        self.p = p
+        self.state = types.SimpleNamespace(time=0.0)
+
+    def run(self, stop):
+        self.state.time = stop.end_time
+
+    def pressure(self):
+        return self.p(self.state.time)
+
+
+@pytest.mark.parametrize("tau, creep", [(8.0, 1.0e6), (10.0, 1.0e6), (100.0, 3.0e6)])
+def test_the_top_hold_waits_until_the_creep_would_not_pass_for_unloading(tau, creep):
+    """At rho_max the walls stay at rest until the trend of the pressure, over a window as
+    long as the settle before it took (a short one sees the swing of the slow motion, not the
+    creep), would move it by at most top_drift_tolerance of the fine stairs' drop over their
+    time; the trend it reports is the window's; a creep that outlasts hold_crossings is an
+    unsettled hold."""
+    from porous_eos.simulate.unloading.quasi_static import fine_stairs, hold_at_top
+
+    unloading = load_config().simulation.unloading
+    crossing, top = 1.0, 5.0e6                     # s (a unit crossing), Pa
+    settle_took = 10.0                             # crossings: the window
+    swing = 0.002 * top
+
+    def p(t):
+        return top - creep * (1.0 - np.exp(-t / tau)) + swing * np.sin(2 * np.pi * t / 7.0)
+
+    def secant(t):   # the creep's own trend over the window ending at t (Pa per crossing)
+        return creep * (np.exp(-(t - settle_took) / tau) - np.exp(-t / tau)) / settle_took
+
+    held = hold_at_top(_ScriptedRve(p), crossing, unloading, settle_took)
+    t = held["crossings"]
+    n = fine_stairs(unloading.stair_drops)
+    # Pa/s: the fine stairs' drop, of the pressure now, over the time they take
+    allowed = unloading.top_drift_tolerance * n * unloading.stair_drops[0] * p(t) / (
+        n * (unloading.stair_crossings + 1.0) * crossing)
+    assert t >= settle_took and settle_took + t <= unloading.hold_crossings
+    assert held["drift_rate_Pa_s"] == pytest.approx(-secant(t), rel=0.2)
+    if tau == 100.0:   # still creeping at the cap
+        assert not held["settled"] and settle_took + t == unloading.hold_crossings
+        return
+    # the most the swing alone can tilt a straight line through one window's samples
+    samples = np.arange(0.0, settle_took + 0.25, 0.5)
+    tilt = max(abs(np.polyfit(samples, swing * np.sin(2 * np.pi * (samples + phase) / 7.0),
+                              1)[0]) for phase in np.linspace(0.0, 7.0, 29))
+    assert held["settled"] and abs(held["drift_rate_Pa_s"]) <= allowed
+    assert secant(t) <= allowed + tilt and secant(t - 0.5) > allowed - tilt   # no longer
+    assert held["scatter_Pa"] < 2 * swing
+    # no creep: one window of TOP_WINDOW_CROSSINGS and done
+    still = hold_at_top(_ScriptedRve(lambda t: top), crossing, unloading, 1.0)
+    assert still["settled"] and still["crossings"] == 3.0
+    assert abs(still["drift_rate_Pa_s"]) < 1e-9 * top and still["scatter_Pa"] < 1e-9 * top
 
 
 def test_quasi_static_stairs_follow_the_configured_drops(tmp_path):

@@ -198,6 +198,13 @@ class UnloadingConfig:
     hold_crossings: float = spec(
         "quasi_static: the longest hold, in wave crossings; a hold that does not settle in "
         "it is counted in the branch's unsettled_holds", "-", min=1.0)
+    top_drift_tolerance: float = spec(
+        "quasi_static: once settled at rho_max the walls stay at rest until the pressure's "
+        "trend (a straight line through its samples over the last few crossings) would move it "
+        "by less than this fraction of the fine stairs' drop during the time those stairs "
+        "take: a loose granular RVE at rest creeps for tens of crossings, and its creep would "
+        "pass for the unloading slope that gives c; the trend and the scatter go into c's "
+        "error; 0 = no such wait", "-", min=0.0, max=1.0)
     stair_crossings: float = spec(
         "quasi_static: the time the walls take for one stair, in wave crossings (a smooth "
         "triangular velocity pulse)", "-", min=0.1)

@@ -49,6 +49,7 @@ class StairState:
     stairs: int               # stairs on the branch since its (re)start
     tries: int                # stairs taken in all
     done: bool = False
+    top: dict = dataclasses.field(default_factory=dict)  # the creep at rho_max (TopHold)
 
     def to_json(self) -> str:
         return json.dumps(dataclasses.asdict(self))
@@ -56,6 +57,59 @@ class StairState:
     @classmethod
     def from_json(cls, text: str) -> "StairState":
         return cls(**json.loads(text))
+
+
+#: the top hold judges the pressure's trend over at least this many wave crossings, or over
+#: as many as the settle before it took, if more: a loose RVE's slow motions (its own wave
+#: crossings are several of the solid's) outlast a short window, whose trend is then their swing
+TOP_WINDOW_CROSSINGS = 3.0
+
+
+def fine_stairs(drops) -> int:
+    """The leading stairs of equal drop (``stair_drops``' fine part): those c is fitted on."""
+    n = 1
+    while n < len(drops) and drops[n] == drops[0]:
+        n += 1
+    return n
+
+
+def _trend(times, pressures) -> tuple[float, float]:
+    """(dP/dt, the samples' standard deviation about that straight line) in Pa/s and Pa."""
+    t = np.asarray(times) - times[-1]
+    p = np.asarray(pressures)
+    rate, offset = np.polyfit(t, p, 1)
+    return float(rate), float(np.std(p - (rate * t + offset), ddof=2))
+
+
+def hold_at_top(solver: FemSolver, crossing: float, unloading, held: float) -> dict:
+    """After the settle at ρmax (which took ``held`` crossings): walls at rest, the pressure
+    sampled every half crossing, until its trend over the last max(TOP_WINDOW_CROSSINGS, held)
+    crossings would change it, over the time the fine stairs
+    take (each a stair and a hold of a crossing or more), by at most
+    ``unloading.top_drift_tolerance`` of their drop; at most ``unloading.hold_crossings`` in
+    all. Returns the creep's figures, which the branch keeps and the fit turns into an error
+    of c (fit.branch_sound_speed): ``drift_rate_Pa_s``, ``scatter_Pa``, ``crossings``,
+    ``settled``."""
+    tolerance = unloading.top_drift_tolerance
+    if tolerance <= 0.0:
+        return {}
+    n_fine = fine_stairs(unloading.stair_drops)
+    fit_drop = n_fine * unloading.stair_drops[0]           # of the pressure at rest
+    fit_time = n_fine * (unloading.stair_crossings + 1.0) * crossing
+    window = int(round(2 * max(TOP_WINDOW_CROSSINGS, held)))
+    times, pressures = [solver.state.time], [solver.pressure()]
+    extra = 0.0
+    while True:
+        if len(times) > window:
+            rate, scatter = _trend(times[-window - 1:], pressures[-window - 1:])
+            settled = abs(rate) * fit_time <= tolerance * fit_drop * abs(pressures[-1])
+            if settled or held + extra >= unloading.hold_crossings:
+                return {"drift_rate_Pa_s": rate, "scatter_Pa": scatter,
+                        "crossings": extra, "settled": bool(settled)}
+        solver.run(StopWhen(end_time=solver.state.time + 0.5 * crossing))
+        times.append(solver.state.time)
+        pressures.append(solver.pressure())
+        extra += 0.5
 
 
 def settled_end_pressure(p_top, p_loading, unloading, rho_max, how: str) -> float:
@@ -106,6 +160,9 @@ def unload_quasi_static(ctx: RunContext, job: UnloadingJob) -> Branch:
         # settled: the pressure moves by less than a small part of the next stair's drop
         tolerance = unloading.hold_tolerance * drops[0] * max(p_loading, 1.0)
         settled, held = settle.settle(solver, crossing, tolerance, unloading.hold_crossings)
+        top = hold_at_top(solver, crossing, unloading, held)
+        settled &= top.get("settled", True)
+        held += top.get("crossings", 0.0)
         p_top = solver.pressure()
         # The first density step assumes the solid's stiffness, K / rho_s (the stiffest a
         # branch can be: the first stair then undershoots its drop, and a short first stair is
@@ -117,7 +174,7 @@ def unload_quasi_static(ctx: RunContext, job: UnloadingJob) -> Branch:
                                               "settled at rest"),
             unsettled_holds=int(not settled), hold_crossings=[held],
             slope=_solid_slope(material), density_step=None, top_slope=None, collapses=0,
-            stairs=0, tries=0)
+            stairs=0, tries=0, top=top)
     clock = workfolder.CheckpointClock(sim.checkpoint_seconds)
 
     def stop_if_asked():
@@ -151,7 +208,8 @@ def unload_quasi_static(ctx: RunContext, job: UnloadingJob) -> Branch:
         settled_pressure=stairs.top_pressure, unsettled_holds=stairs.unsettled_holds,
         stairs=len(stairs.rows) - 1, collapses=stairs.collapses,
         added_mass_fraction=solver.added_mass_fraction,
-        hold_crossings=[float(h) for h in stairs.hold_crossings]))
+        hold_crossings=[float(h) for h in stairs.hold_crossings],
+        **{f"top_{key}": value for key, value in stairs.top.items()}))
 
 
 def _solid_slope(material) -> float:
