@@ -359,7 +359,7 @@ class _ScriptedRve:
         return self.p(self.state.time)
 
 
-@pytest.mark.parametrize("tau, creep", [(8.0, 1.0e6), (10.0, 1.0e6), (100.0, 3.0e6)])
+@pytest.mark.parametrize("tau, creep", [(5.0, 1.0e6), (6.0, 1.0e6), (100.0, 3.0e6)])
 def test_the_top_hold_waits_until_the_creep_would_not_pass_for_unloading(tau, creep):
     """At rho_max the walls stay at rest until the trend of the pressure, over a window as
     long as the settle before it took (a short one sees the swing of the slow motion, not the
@@ -384,7 +384,7 @@ def test_the_top_hold_waits_until_the_creep_would_not_pass_for_unloading(tau, cr
     n = fine_stairs(unloading.stair_drops)
     # Pa/s: the fine stairs' drop, of the pressure now, over the time they take
     allowed = unloading.top_drift_tolerance * n * unloading.stair_drops[0] * p(t) / (
-        n * (unloading.stair_crossings + 1.0) * crossing)
+        n * (unloading.stair_crossings + 0.5 * settle_took) * crossing)
     assert t >= settle_took and settle_took + t <= unloading.hold_crossings
     assert held["drift_rate_Pa_s"] == pytest.approx(-secant(t), rel=0.2)
     if tau == 100.0:   # still creeping at the cap

@@ -84,8 +84,7 @@ def _trend(times, pressures) -> tuple[float, float]:
 def hold_at_top(solver: FemSolver, crossing: float, unloading, held: float) -> dict:
     """After the settle at ρmax (which took ``held`` crossings): walls at rest, the pressure
     sampled every half crossing, until its trend over the last max(TOP_WINDOW_CROSSINGS, held)
-    crossings would change it, over the time the fine stairs
-    take (each a stair and a hold of a crossing or more), by at most
+    crossings would change it, over the time the fine stairs take, by at most
     ``unloading.top_drift_tolerance`` of their drop; at most ``unloading.hold_crossings`` in
     all. Returns the creep's figures, which the branch keeps and the fit turns into an error
     of c (fit.branch_sound_speed): ``drift_rate_Pa_s``, ``scatter_Pa``, ``crossings``,
@@ -95,7 +94,9 @@ def hold_at_top(solver: FemSolver, crossing: float, unloading, held: float) -> d
         return {}
     n_fine = fine_stairs(unloading.stair_drops)
     fit_drop = n_fine * unloading.stair_drops[0]           # of the pressure at rest
-    fit_time = n_fine * (unloading.stair_crossings + 1.0) * crossing
+    # each fine stair, and its hold: a loose RVE's holds last about a third of the settle
+    # (draft at 1835 kg/m^3: 10.5 crossings, then 6.5, 4, 2, 3), a dense one's a crossing or two
+    fit_time = n_fine * (unloading.stair_crossings + max(1.0, 0.5 * held)) * crossing
     window = int(round(2 * max(TOP_WINDOW_CROSSINGS, held)))
     times, pressures = [solver.state.time], [solver.pressure()]
     extra = 0.0
