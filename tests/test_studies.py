@@ -377,6 +377,18 @@ def test_add_spread_refuses_a_study_of_another_model_in_one_line(tmp_path):
         (line,) = done.output.strip().splitlines()
         assert message in line, line
     assert "spread" not in h5py.File(tmp_path / "build.h5", "r")["table/loading"]
+    # keys the caller names as not changing the spread pass, and the file says which
+    from porous_eos.studies.spread_transfer import config_difference
+    differ = config_difference(read_eos_file(tmp_path / "build.h5").config_text,
+                               read_eos_file(tmp_path / "study.h5").config_text)
+    ignore = [arg for key, _, _ in differ for arg in ("--ignore", key)]
+    done = CliRunner().invoke(cli, ["add-spread", str(tmp_path / "build.h5"), "--realizations",
+                                    str(tmp_path / "study.h5"), *ignore])
+    assert done.exit_code == 0, done.output
+    assert done.output.count("add-spread: ignoring ") == len(differ) == 3
+    with h5py.File(tmp_path / "build.h5", "r") as f:
+        source = f["table/loading/spread"].attrs["source"]
+    assert "config differences ignored: mesh.elements_per_box 12 here, 24 there" in source
 
 
 def _contents_of(path) -> dict:

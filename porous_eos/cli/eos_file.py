@@ -130,12 +130,19 @@ def hugoniot_cmd(eos_file, out_dir, points):
               help="A `porous-eos study realizations` file of the same model (.h5).")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Write the result here (default: EOS_FILE, replaced atomically).")
-def add_spread_cmd(eos_file, study_file, out):
+@click.option("--ignore", "ignore", multiple=True, metavar="KEY",
+              help="A config key (dotted, e.g. simulation.unloading.top_drift_tolerance) in "
+              "which the two may differ because it does not change the spread; recorded in "
+              "the spread's source attribute. Repeatable.")
+def add_spread_cmd(eos_file, study_file, out, ignore):
     """Give EOS_FILE the realization spread of a study of the same model (/table/*/spread):
     validate and export then state both the discretization error and the spread."""
     from ..studies.spread_transfer import add_realization_spread
 
-    done = add_realization_spread(eos_file, study_file, out)
+    done = add_realization_spread(eos_file, study_file, out, ignore=tuple(ignore))
+    for key, mine, theirs in done["ignored"]:
+        click.echo(f"add-spread: ignoring {key}: {mine!r} in {eos_file}, {theirs!r} in "
+                   f"{study_file} (--ignore)")
     click.echo(f"add-spread: {done['realizations']} realizations' 1-sigma spread -> "
                f"{done['out']} (/table/*/spread): up to {done['loading_relative_max']:.1%} of "
                f"the loading pressure and {done['sound_speed_relative_max']:.1%} of c, where "

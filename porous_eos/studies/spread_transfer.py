@@ -17,7 +17,8 @@ study's (rho_max, rho) grid.
 Only a study of the same model transfers: the two configs may differ in what a realization
 study sets itself (``packing.seed``, the common peaks ``simulation.rho_max``) and in what does
 not change a number (threads, processes, caches, checkpoint interval); anything else is one
-clear error naming the key.
+clear error naming the key, unless the caller names it as not changing the spread
+(``--ignore``), which the spread's ``source`` attribute then records.
 """
 
 from __future__ import annotations
@@ -50,11 +51,13 @@ def _flat(tree, prefix="") -> dict:
     return out
 
 
-def config_difference(file_config: str, study_config: str) -> list[tuple[str, object, object]]:
-    """(key, file value, study value) of every config key that differs and may not."""
+def config_difference(file_config: str, study_config: str,
+                      ignore=()) -> list[tuple[str, object, object]]:
+    """(key, file value, study value) of every config key that differs and may not (a key one
+    config lacks, from another version of porous-eos, differs), less those in ``ignore``."""
     a, b = _flat(yaml.safe_load(file_config) or {}), _flat(yaml.safe_load(study_config) or {})
     return [(key, a.get(key), b.get(key)) for key in sorted(set(a) | set(b))
-            if key not in MAY_DIFFER and a.get(key) != b.get(key)]
+            if key not in MAY_DIFFER and key not in ignore and a.get(key) != b.get(key)]
 
 
 def _on_grid(x, values, x_study, spread_study, mean_study) -> np.ndarray:
@@ -110,26 +113,33 @@ def _study_of(path: Path):
     return eos.tables, len(seeds), seeds, eos.config_text
 
 
-def add_realization_spread(eos_path, study_path, out_path=None) -> dict:
+def add_realization_spread(eos_path, study_path, out_path=None, ignore=()) -> dict:
     """Write ``study_path``'s spread into a copy of ``eos_path`` at ``out_path`` (default: in
-    place), atomically. Returns the figures of the summary line."""
+    place), atomically. ``ignore``: config keys the caller knows not to change the spread
+    (they are named in the datasets' ``source``). Returns the figures of the summary line."""
     from ..table import read_eos_file
 
     eos_path, study_path = Path(eos_path), Path(study_path)
     out_path = Path(out_path) if out_path else eos_path
     eos = read_eos_file(eos_path)
     study, n, seeds, study_config = _study_of(study_path)
-    differ = config_difference(eos.config_text, study_config)
+    differ = config_difference(eos.config_text, study_config, ignore)
     if differ:
         key, mine, theirs = differ[0]
         more = f" (and {len(differ) - 1} more)" if len(differ) > 1 else ""
         raise UserError(f"add-spread: {key} is {mine!r} in {eos_path.name} but {theirs!r} in "
                         f"{study_path.name}{more}; a spread transfers only between builds of "
-                        f"the same model (they may differ in {', '.join(sorted(MAY_DIFFER))})")
-    spread = transferred_spread(eos.tables, study)
+                        f"the same model (they may differ in {', '.join(sorted(MAY_DIFFER))}; "
+                        "--ignore KEY for a key you know does not change it)")
+    ignored = [(key, mine, theirs) for key, mine, theirs in
+               config_difference(eos.config_text, study_config) if key in ignore]
     source = (f"{study_path.name}: porous-eos study realizations, {n} realizations (seeds "
               f"{seeds[0]}..{seeds[-1]}), moved to this file's densities "
               "(porous_eos.studies.spread_transfer)")
+    if ignored:
+        source += "; config differences ignored: " + ", ".join(
+            f"{key} {mine!r} here, {theirs!r} there" for key, mine, theirs in ignored)
+    spread = transferred_spread(eos.tables, study)
     with atomic_path(out_path) as tmp:
         shutil.copyfile(eos_path, tmp)
         with h5py.File(tmp, "r+") as f:
@@ -140,7 +150,7 @@ def add_realization_spread(eos_path, study_path, out_path=None) -> dict:
     loading_rel = _largest_relative(spread["loading"], eos.tables.loading_pressure)
     speed_rel = _largest_relative(spread["sound_speed"], eos.tables.c_curve_c)
     return {"out": out_path, "realizations": n, "loading_relative_max": loading_rel,
-            "sound_speed_relative_max": speed_rel}
+            "sound_speed_relative_max": speed_rel, "ignored": ignored}
 
 
 def _largest_relative(band, values) -> float:
