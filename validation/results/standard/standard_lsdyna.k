@@ -1,8 +1,9 @@
 *KEYWORD
 $ porous-eos 0.1.0 lsdyna export: LS-DYNA *EOS_TABULATED_COMPACTION (EOS 8) and *MAT_SOIL_AND_FOAM (MAT 5)
-$ source: standard.h5 (created 2026-12-18T18:42:40+00:00)
+$ source: standard.h5 (created 2026-12-23T13:55:58+00:00)
 $ units kg-mm-ms: mass kg, length mm, time ms; density kg/mm^3, pressure GPa, speed mm/ms
-$ discretization error (grid convergence index; 2 mesh sizes, finest h = 0.0841 mm, loading assumed order 1): compaction pressure 0.000857 to 2.69 GPa at the knots (at most 125 % of P); sound speed 0 to 1e+03 mm/ms at the knots (at most 53.2 % of c)
+$ realization spread (1 sigma, 9 realizations): compaction pressure 0.000462 to 0.0315 GPa at the knots (at most 2.37 % of P); sound speed 4.82e-13 to 78.1 mm/ms at the knots (at most 6.63 % of c)
+$ discretization error (grid convergence index; 2 mesh sizes, finest h = 0.0841 mm, loading assumed order 1): compaction pressure 0.000857 to 2.69 GPa at the knots (at most 125 % of P); sound speed 0 to 951 mm/ms at the knots (at most 54.3 % of c)
 $ pressure and bulk modulus in GPa, density in kg/mm^3, EV = ln(V/V0) = ln(rho0/rho), rho0 = 1.689029E-06 kg/mm^3
 $
 $ Tabulated compaction EOS (EOS 8); T = 0 and GAMA = 0: no energy term.
@@ -14,17 +15,17 @@ $#           ev1             ev2             ev3             ev4             ev5
 $#           ev6             ev7             ev8             ev9            ev10
  -4.04430689E-01 -4.29605687E-01 -4.55316898E-01 -5.09219843E-01 -5.45716131E-01
 $#            c1              c2              c3              c4              c5
-  2.57089445E-04  4.62084716E-02  9.75900124E-02  1.63441977E-01  2.54388058E-01
+  2.57089445E-04  4.62084712E-02  9.75900121E-02  1.63441977E-01  2.54388058E-01
 $#            c6              c7              c8              c9             c10
-  3.91110966E-01  5.83122547E-01  9.09441628E-01  2.00518129E+00  3.43057272E+00
+  3.91110967E-01  5.83122546E-01  9.09441629E-01  2.00518129E+00  3.43057272E+00
 $#            t1              t2              t3              t4              t5
   0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00
 $#            t6              t7              t8              t9             t10
   0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00  0.00000000E+00
 $#            k1              k2              k3              k4              k5
-  4.66508581E+00  9.19560628E+00  1.53548757E+01  1.99686895E+01  2.40476565E+01
+  2.34075253E+00  8.83458897E+00  1.50353022E+01  1.98555635E+01  2.40350563E+01
 $#            k6              k7              k8              k9             k10
-  2.74945791E+01  3.00170113E+01  3.21769506E+01  3.51439606E+01  4.14700000E+01
+  2.74837876E+01  3.00134981E+01  3.21891237E+01  3.51175955E+01  4.14700000E+01
 $
 $ Soil and foam (MAT 5) with the same compaction curve. G (Poisson's ratio 0.3 on KUN) and
 $ A0..A2 (cohesionless cone, friction angle 30 deg) are assumptions, not computed:
