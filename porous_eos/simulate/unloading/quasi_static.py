@@ -49,7 +49,7 @@ class StairState:
     stairs: int               # stairs on the branch since its (re)start
     tries: int                # stairs taken in all
     done: bool = False
-    top: dict = dataclasses.field(default_factory=dict)  # the creep at rho_max (TopHold)
+    top: dict = dataclasses.field(default_factory=dict)  # the creep at rho_max (hold_at_top)
 
     def to_json(self) -> str:
         return json.dumps(dataclasses.asdict(self))
