@@ -351,8 +351,11 @@ class _ScriptedRve:
     def __init__(self, p):
         self.p = p
         self.state = types.SimpleNamespace(time=0.0)
+        self.damping = 0.0          # as under simulation.unloading.equilibrium: relaxation
+        self.damped = []
 
     def run(self, stop):
+        self.damped.append(self.damping)
         self.state.time = stop.end_time
 
     def pressure(self):
@@ -379,7 +382,10 @@ def test_the_top_hold_waits_until_the_creep_would_not_pass_for_unloading(tau, cr
     def secant(t):   # the creep's own trend over the window ending at t (Pa per crossing)
         return creep * (np.exp(-(t - settle_took) / tau) - np.exp(-t / tau)) / settle_took
 
-    held = hold_at_top(_ScriptedRve(p), crossing, unloading, settle_took)
+    rve = _ScriptedRve(p)
+    held = hold_at_top(rve, crossing, unloading, settle_took)
+    # it waits under the unloading's local damping, and gives the solver back as it was
+    assert set(rve.damped) == {unloading.damping} and rve.damping == 0.0
     t = held["crossings"]
     n = fine_stairs(unloading.stair_drops)
     # Pa/s: the fine stairs' drop, of the pressure now, over the time they take

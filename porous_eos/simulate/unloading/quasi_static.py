@@ -100,17 +100,23 @@ def hold_at_top(solver: FemSolver, crossing: float, unloading, held: float) -> d
     window = int(round(2 * max(TOP_WINDOW_CROSSINGS, held)))
     times, pressures = [solver.state.time], [solver.pressure()]
     extra = 0.0
-    while True:
-        if len(times) > window:
-            rate, scatter = _trend(times[-window - 1:], pressures[-window - 1:])
-            settled = abs(rate) * fit_time <= tolerance * fit_drop * abs(pressures[-1])
-            if settled or held + extra >= unloading.hold_crossings:
-                return {"drift_rate_Pa_s": rate, "scatter_Pa": scatter,
-                        "crossings": extra, "settled": bool(settled)}
-        solver.run(StopWhen(end_time=solver.state.time + 0.5 * crossing))
-        times.append(solver.state.time)
-        pressures.append(solver.pressure())
-        extra += 0.5
+    # the wait is damped whatever the equilibrium method (relaxation runs undamped between its
+    # kinetic-damping resets, and an undamped RVE would ring through the window)
+    damping, solver.damping = solver.damping, max(solver.damping, unloading.damping)
+    try:
+        while True:
+            if len(times) > window:
+                rate, scatter = _trend(times[-window - 1:], pressures[-window - 1:])
+                settled = abs(rate) * fit_time <= tolerance * fit_drop * abs(pressures[-1])
+                if settled or held + extra >= unloading.hold_crossings:
+                    return {"drift_rate_Pa_s": rate, "scatter_Pa": scatter,
+                            "crossings": extra, "settled": bool(settled)}
+            solver.run(StopWhen(end_time=solver.state.time + 0.5 * crossing))
+            times.append(solver.state.time)
+            pressures.append(solver.pressure())
+            extra += 0.5
+    finally:
+        solver.damping = damping
 
 
 def settled_end_pressure(p_top, p_loading, unloading, rho_max, how: str) -> float:
