@@ -27,11 +27,11 @@ def main():
     from porous_eos.fit import branch_sound_speed
     from porous_eos.meshing import mesh_packing
     from porous_eos.packing import pack
-    from porous_eos.simulate.protocol import crossing_time, stop_programme
+    from porous_eos.simulate.protocol import crossing_time
     from porous_eos.simulate.rve import RunContext
     from porous_eos.simulate.unloading.base import UnloadingJob
     from porous_eos.simulate.unloading.equilibrium import EQUILIBRIA
-    from porous_eos.simulate.unloading.quasi_static import unload_quasi_static
+    from porous_eos.simulate.unloading.quasi_static import stop_and_settle, unload_quasi_static
     from porous_eos.simulate.workfolder import load_state
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -46,7 +46,7 @@ def main():
     print(f"{args.preset}: {cfg.packing.grains} grains, {mesh.n_tets} tets, loaded to "
           f"{max(peaks) + 20:.0f} kg/m^3; {stamp()}")
     with tempfile.TemporaryDirectory() as work:
-        branches = sm.run_protocol(mesh, cfg.replace({"simulation": {"unloading": {
+        sm.run_protocol(mesh, cfg.replace({"simulation": {"unloading": {
             "top_drift_tolerance": 0.0}}}), work, log=lambda *_: None)
         checkpoints = sorted(Path(work).glob("rho_max_*.h5"))
         print("rho_max   settled  top hold  c +- error (creep) m/s             steps   "
@@ -64,26 +64,20 @@ def main():
                 s = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
                                        cfg.fit.sound_speed_min_points)
                 a = branch.attrs
-                top = (f"{a['top_crossings']:5.1f}, {a['top_drift_rate_Pa_s'] * crossing / 1e6:+.4f}, "
+                top = (f"{a['top_crossings']:5.1f}, "
+                       f"{a['top_drift_rate_Pa_s'] * crossing / 1e6:+.4f}, "
                        f"{a['top_scatter_Pa'] / 1e6:.4f}" if tolerance > 0 else "")
                 print(f"{branch.rho_max:7.1f} {a['settled_pressure'] / a['loading_pressure']:7.0%}"
                       f"  {'on ' if tolerance > 0 else 'off'}     {s.c:6.0f} +- {s.error:6.0f} "
                       f"({s.creep:5.0f})  {a['steps'] - start:7d} {seconds:5.1f} s  {top}")
         # the creep itself, from the middle peak
-        checkpoint = checkpoints[len(checkpoints) // 2]
+        k = len(checkpoints) // 2
         ctx = RunContext.of(mesh, cfg)
         unloading = cfg.simulation.unloading
         crossing = crossing_time(mesh.box_length, ctx.material)
-        state = load_state(checkpoint)[0]
         settle = EQUILIBRIA[unloading.equilibrium](unloading, cfg.fem)
-        stop = stop_programme(state, unloading, crossing)
-        solver = ctx.new_solver(stop, state, damping=settle.damping)
-        settle.prepare(solver, resumed=False)
-        p_loading = solver.pressure()
-        solver.run(StopWhen(end_time=float(stop.times[-1])))
-        _, held = settle.settle(solver, crossing,
-                                unloading.hold_tolerance * unloading.stair_drops[0] * p_loading,
-                                unloading.hold_crossings)
+        solver, p_loading, _, held = stop_and_settle(ctx, checkpoints[k], settle, crossing,
+                                                     peaks[k])
         p0 = solver.pressure()
         print(f"\nat rest at {solver.density():.1f} kg/m^3 (loading P {p_loading / 1e6:.3f} MPa),"
               f" settled after {held:g} crossings to {p0 / 1e6:.4f} MPa; then, walls at rest:")

@@ -10,9 +10,9 @@ file's uncertainty holds both sources: ``validate`` combines the spread with
 The spread moves as it is measured: the standard deviation in Pa (m/s) at equal density,
 interpolated onto the file's own density grids. Where a grid reaches beyond the study's (the
 file's packing starts looser or ends denser), the study's relative spread at its nearest point
-with a positive value, times the file's own value: a shift of the initial density moves the foot of the curve, not a
-fixed number of Pa. The unloading surface takes the study's spread at the nearest point of the
-study's (rho_max, rho) grid.
+with a positive value, times the file's own value: a shift of the initial density moves the
+foot of the curve, not a fixed number of Pa. The unloading surface takes the study's spread at
+the nearest point of the study's (rho_max, rho) grid.
 
 Only a study of the same model transfers: the two configs may differ in what a realization
 study sets itself (``packing.seed``, the common peaks ``simulation.rho_max``) and in what does
@@ -51,13 +51,12 @@ def _flat(tree, prefix="") -> dict:
     return out
 
 
-def config_difference(file_config: str, study_config: str,
-                      ignore=()) -> list[tuple[str, object, object]]:
+def config_difference(file_config: str, study_config: str) -> list[tuple[str, object, object]]:
     """(key, file value, study value) of every config key that differs and may not (a key one
-    config lacks, from another version of porous-eos, differs), less those in ``ignore``."""
+    config lacks, from another version of porous-eos, differs)."""
     a, b = _flat(yaml.safe_load(file_config) or {}), _flat(yaml.safe_load(study_config) or {})
     return [(key, a.get(key), b.get(key)) for key in sorted(set(a) | set(b))
-            if key not in MAY_DIFFER and key not in ignore and a.get(key) != b.get(key)]
+            if key not in MAY_DIFFER and a.get(key) != b.get(key)]
 
 
 def _on_grid(x, values, x_study, spread_study, mean_study) -> np.ndarray:
@@ -123,7 +122,9 @@ def add_realization_spread(eos_path, study_path, out_path=None, ignore=()) -> di
     out_path = Path(out_path) if out_path else eos_path
     eos = read_eos_file(eos_path)
     study, n, seeds, study_config = _study_of(study_path)
-    differ = config_difference(eos.config_text, study_config, ignore)
+    differences = config_difference(eos.config_text, study_config)
+    differ = [d for d in differences if d[0] not in ignore]
+    ignored = [d for d in differences if d[0] in ignore]
     if differ:
         key, mine, theirs = differ[0]
         more = f" (and {len(differ) - 1} more)" if len(differ) > 1 else ""
@@ -131,8 +132,6 @@ def add_realization_spread(eos_path, study_path, out_path=None, ignore=()) -> di
                         f"{study_path.name}{more}; a spread transfers only between builds of "
                         f"the same model (they may differ in {', '.join(sorted(MAY_DIFFER))}; "
                         "--ignore KEY for a key you know does not change it)")
-    ignored = [(key, mine, theirs) for key, mine, theirs in
-               config_difference(eos.config_text, study_config) if key in ignore]
     source = (f"{study_path.name}: porous-eos study realizations, {n} realizations (seeds "
               f"{seeds[0]}..{seeds[-1]}), moved to this file's densities "
               "(porous_eos.studies.spread_transfer)")

@@ -98,7 +98,7 @@ class ModelEos:
     loading_uncertainty: np.ndarray | None = None
     sound_speed_uncertainty: np.ndarray | None = None
     uncertainty_sources: tuple[str, ...] = ()
-    #: each source's own bands: {source: (loading band, sound-speed band)}, same units
+    #: each source's own bands: {source: {"loading": band, "sound_speed": band}}, same units
     uncertainty_parts: dict = field(default_factory=dict)
 
 #: the zoomed loading panel: the measured range, on a log pressure axis
@@ -179,11 +179,11 @@ def _add_uncertainty(out: dict, model: ModelEos, data: Sjobo, to_model: float) -
     sources combined (``*_model_uncertainty``) and each one alone (``*_model_uncertainty_by_
     source``)."""
     out["model_uncertainty_sources"] = list(model.uncertainty_sources)
-    for k, (name, band, x, y, points) in enumerate((
+    for name, band, x, y, points in (
             ("loading", model.loading_uncertainty, model.loading_density,
              model.loading_pressure, data.loading),
             ("sound_speed", model.sound_speed_uncertainty, model.rho_max, model.sound_speed,
-             data.sound_speed))):
+             data.sound_speed)):
         meas = points.where("measured")
         rho = points.density[meas] * to_model
 
@@ -194,8 +194,8 @@ def _add_uncertainty(out: dict, model: ModelEos, data: Sjobo, to_model: float) -
 
         out[f"{name}_model_uncertainty"] = None if band is None else relative(band)
         out[f"{name}_model_uncertainty_by_source"] = {
-            source: relative(bands[k]) for source, bands in model.uncertainty_parts.items()
-            if bands[k] is not None}
+            source: relative(bands[name]) for source, bands in model.uncertainty_parts.items()
+            if name in bands}
 
 
 def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
@@ -305,13 +305,17 @@ def model_from_eos_file(path) -> ModelEos:
     keep = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
     bands = [(name, source) for name, source in
              (("discretization", t.discretization_error), ("realizations", t.spread)) if source]
-    parts = {name: (b["loading"][keep] if "loading" in b else None,
-                    np.interp(t.sound_speed_rho_max, t.c_curve_density, b["sound_speed"])
-                    if "sound_speed" in b else None) for name, b in bands}
+    # each source on the curves validated: the simulated loading, c at the branches
+    on_curves = {"loading": lambda b: b[keep],
+                 "sound_speed": lambda b: np.interp(t.sound_speed_rho_max, t.c_curve_density, b)}
+    parts = {name: {key: on(b[key]) for key, on in on_curves.items() if key in b}
+             for name, b in bands}
     loading_band = speed_band = None
     if bands:
-        loading_band = np.sqrt(sum(np.square(lb) for lb, _ in parts.values() if lb is not None))
-        speed_band = np.sqrt(sum(np.square(sb) for _, sb in parts.values() if sb is not None))
+        loading_band = np.sqrt(sum(np.square(p["loading"]) for p in parts.values()
+                                   if "loading" in p))
+        speed_band = np.sqrt(sum(np.square(p["sound_speed"]) for p in parts.values()
+                                 if "sound_speed" in p))
     return ModelEos(
         loading_uncertainty=loading_band, sound_speed_uncertainty=speed_band,
         uncertainty_sources=tuple(name for name, _ in bands), uncertainty_parts=parts,

@@ -14,14 +14,14 @@ Conventions used throughout ``porous_eos.fem``:
 """
 
 from .kernel import (BLOCK, FASTMATH, KERNEL_OPTIONS, N_ELEMENT_OUT, ONE, ORDERED_OPTIONS,
-                     OUT_INTERNAL_WORK, OUT_MIN_DT, OUT_MIN_VOLUME_RATIO, OUT_PLASTIC_WORK, OUT_VISCOUS_WORK, THREE,
-                     TWO, chunk_bounds, element_block, element_pass, nodal_pressure, volume_pass)
+                     OUT_INTERNAL_WORK, OUT_MIN_DT, OUT_MIN_VOLUME_RATIO, OUT_PLASTIC_WORK,
+                     OUT_VISCOUS_WORK, THREE, TWO, chunk_bounds, element_block, element_pass,
+                     nodal_pressure, volume_pass)
 from .mass_scaling import mass_scale_factors, mass_scale_factors_deformed
 from .tets import characteristic_length, nodal_volumes, tet_gradients, tet_volumes
 
 __all__ = ["BLOCK", "FASTMATH", "KERNEL_OPTIONS", "N_ELEMENT_OUT", "ONE", "ORDERED_OPTIONS",
-           "OUT_INTERNAL_WORK",
-           "OUT_MIN_DT", "OUT_MIN_VOLUME_RATIO", "OUT_PLASTIC_WORK", "OUT_VISCOUS_WORK", "THREE",
-           "TWO", "characteristic_length", "chunk_bounds", "element_block", "element_pass",
-           "mass_scale_factors", "mass_scale_factors_deformed", "nodal_pressure", "nodal_volumes",
-           "tet_gradients", "tet_volumes", "volume_pass"]
+           "OUT_INTERNAL_WORK", "OUT_MIN_DT", "OUT_MIN_VOLUME_RATIO", "OUT_PLASTIC_WORK",
+           "OUT_VISCOUS_WORK", "THREE", "TWO", "characteristic_length", "chunk_bounds",
+           "element_block", "element_pass", "mass_scale_factors", "mass_scale_factors_deformed",
+           "nodal_pressure", "nodal_volumes", "tet_gradients", "tet_volumes", "volume_pass"]

@@ -119,6 +119,24 @@ def hold_at_top(solver: FemSolver, crossing: float, unloading, held: float) -> d
         solver.damping = damping
 
 
+def stop_and_settle(ctx: RunContext, checkpoint, settle, crossing: float, rho_max: float):
+    """The RVE of ``checkpoint`` (the loading at ρmax) brought to rest: the walls decelerate
+    over ``unloading.stop_crossings`` and ``settle`` holds it until its pressure moves by less
+    than a small part of the first stair's drop. Returns (solver, the loading pressure at ρmax,
+    settled, crossings held)."""
+    unloading = ctx.cfg.simulation.unloading
+    state, _, _ = load_state(checkpoint)
+    stop = stop_programme(state, unloading, crossing)
+    solver = ctx.new_solver(stop, state, damping=settle.damping)
+    settle.prepare(solver, resumed=False)
+    p_loading = solver.pressure()
+    end_pressure(p_loading, unloading, rho_max)
+    solver.run(StopWhen(end_time=float(stop.times[-1])))
+    tolerance = unloading.hold_tolerance * unloading.stair_drops[0] * max(p_loading, 1.0)
+    settled, held = settle.settle(solver, crossing, tolerance, unloading.hold_crossings)
+    return solver, p_loading, settled, held
+
+
 def settled_end_pressure(p_top, p_loading, unloading, rho_max, how: str) -> float:
     """The end pressure of a branch from the settled ``p_top`` (Pa); :class:`NoBranch` when
     the RVE at rest keeps too little of the loading pressure ``p_loading`` to unload."""
@@ -147,7 +165,6 @@ def unload_quasi_static(ctx: RunContext, job: UnloadingJob) -> Branch:
     sim, unloading, material = ctx.cfg.simulation, ctx.cfg.simulation.unloading, ctx.material
     rho_max, partial = job.rho_max, job.partial
     crossing = crossing_time(ctx.mesh.box_length, material)
-    drops = unloading.stair_drops
     settle = EQUILIBRIA[unloading.equilibrium](unloading, ctx.cfg.fem)
     if partial is not None and partial.exists():
         state, _, extra = load_state(partial)
@@ -157,16 +174,8 @@ def unload_quasi_static(ctx: RunContext, job: UnloadingJob) -> Branch:
         stairs = StairState.from_json(extra["stairs"])
         settle.prepare(solver, resumed=True)
     else:
-        state, _, _ = load_state(job.checkpoint)
-        stop = stop_programme(state, unloading, crossing)
-        solver = ctx.new_solver(stop, state, damping=settle.damping)
-        settle.prepare(solver, resumed=False)
-        p_loading = solver.pressure()
-        end_pressure(p_loading, unloading, rho_max)
-        solver.run(StopWhen(end_time=float(stop.times[-1])))
-        # settled: the pressure moves by less than a small part of the next stair's drop
-        tolerance = unloading.hold_tolerance * drops[0] * max(p_loading, 1.0)
-        settled, held = settle.settle(solver, crossing, tolerance, unloading.hold_crossings)
+        solver, p_loading, settled, held = stop_and_settle(ctx, job.checkpoint, settle,
+                                                           crossing, rho_max)
         top = hold_at_top(solver, crossing, unloading, held)
         settled &= top.get("settled", True)
         held += top.get("crossings", 0.0)
