@@ -183,6 +183,9 @@ class EosTables(EosCurves):
     #: --estimate-error``), empty without one: same keys, shapes and units as ``spread``; the
     #: element sizes behind it are in quality["discretization_element_sizes"]
     discretization_error: dict = field(default_factory=dict)
+    #: c(rho_max) from the RVE's static tangent at rest (fem/tangent.py), beside
+    #: sound_speed_c_raw (m/s; NaN where a branch has none); empty: not computed (older files)
+    sound_speed_c_tangent: np.ndarray = field(default_factory=lambda: np.zeros(0))
     #: (rho_max kg/m^3, reason) of each unloading branch that gave no sound speed (not stored)
     sound_speed_skipped: list = field(default_factory=list)
     #: the granular strength Y(P) and G(rho) from the RVE's triaxial tests
@@ -220,6 +223,9 @@ class EosTables(EosCurves):
             lg.attrs[f"{attr}_units"] = units
         lg.attrs["solid_sound_speed"] = self.solid_sound_speed
         lg.attrs["solid_sound_speed_units"] = "m/s"
+        if len(self.sound_speed_c_tangent):
+            write_dataset(root["table/sound_speed"], "c_tangent", self.sound_speed_c_tangent,
+                          "m/s")
         self._write_companion_tables(root)
         if self.strength is not None:
             self.strength.write_groups(root)
@@ -248,6 +254,9 @@ class EosTables(EosCurves):
                 raise FileFormatError(f"{origin}: /table/loading has no {attr!r} attribute")
             values[attr] = float(lg.attrs[attr])
         quality = read_quantities(root["quality"]) if "quality" in root else {}
+        speeds = root["table/sound_speed"]
+        if "c_tangent" in speeds:
+            values["sound_speed_c_tangent"] = np.asarray(speeds["c_tangent"][()], np.float64)
         return cls(**values, quality=quality,
                    spread=_read_companions(root, "spread", origin),
                    discretization_error=_read_companions(root, "discretization_error", origin),

@@ -306,6 +306,12 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
                     breakpoints=c_curve_density)
     c_raw = np.array([s.c for s in speeds])
     c_err = np.array([s.error for s in speeds])
+    c_tangent = tangent_sound_speeds(branches, speeds)
+    quality = _quality(load, loading.residual, shapes, c_raw, c_err, c_mono, skipped, lk, ck,
+                       rho_last, rho_s)
+    if np.any(np.isfinite(c_tangent)):
+        quality["sound_speed_tangent_rel_deviation_max"] = Quantity(
+            float(np.nanmax(np.abs(c_tangent - c_raw) / c_raw)), "1")
     return EosTables(
         **vars(curves), solid_density=rho_s, bulk_modulus=k_s, last_simulated_density=rho_last,
         loading_knot_density=lk.x, loading_knot_pressure=lk.y,
@@ -313,10 +319,19 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
         sound_speed_c_raw=c_raw, sound_speed_c_error=c_err,
         c_knot_density=ck.x, c_knot_c=ck.y,
         surface_density=surface_density, surface_rho_max=surface_rho_max,
-        surface_pressure=surface_pressure,
-        quality=_quality(load, loading.residual, shapes, c_raw, c_err, c_mono, skipped, lk, ck,
-                         rho_last, rho_s),
+        surface_pressure=surface_pressure, quality=quality,
+        sound_speed_c_tangent=c_tangent if np.any(np.isfinite(c_tangent)) else np.zeros(0),
         sound_speed_skipped=skipped)
+
+
+def tangent_sound_speeds(branches, speeds) -> np.ndarray:
+    """c(ρmax) of each fitted branch (``speeds``) from the RVE's static tangent at rest, as
+    the branch kept it (m/s; NaN where it has none: tangent off, continuous method, no
+    convergence)."""
+    by_rho_max = {b.rho_max: b.attrs.get("top_tangent_sound_speed_m_s")
+                  for b in branches.unloading}
+    return np.array([np.nan if by_rho_max.get(s.rho_max) is None else by_rho_max[s.rho_max]
+                     for s in speeds], dtype=np.float64)
 
 
 @dataclass

@@ -178,6 +178,8 @@ def test_the_solid_slope_beyond_closure_is_the_solids(tmp_path):
     assert branch.rho_max > 1.05 * cfg.material.density
     assert speed.c == pytest.approx(c_solid, rel=0.03), (speed, c_solid)
     assert speed.error < 0.03 * c_solid
+    # the static tangent of the same state (no stairs) gives the solid's slope too
+    assert branch.attrs["top_tangent_sound_speed_m_s"] == pytest.approx(c_solid, rel=0.03)
 
 
 @pytest.mark.slow
@@ -209,6 +211,26 @@ def test_the_top_of_each_unloading_is_elastic(small_run):
         assert top.sum() >= cfg.fit.sound_speed_min_points
         assert plastic[top][-1] - plastic[0] < 0.01 * plastic[0]
         assert branch.attrs["unsettled_holds"] == 0
+
+
+@pytest.mark.slow
+def test_the_static_tangent_at_rest_gives_the_stairs_c(small_run):
+    """Two independent measures of c(rho_max) on the same settled state: the stairs' fit
+    (dynamic holds, fit.branch_sound_speed) and the RVE's static tangent (one sparse solve,
+    fem/tangent.py) agree within twice the fit's error plus the terms the tangent leaves out,
+    of relative size P / (2 M) with M the walls' modulus (the initial-stress stiffness; at
+    2.2 GPa on 93 GPa, 1.2 %). The walls' moduli are symmetric (Betti)."""
+    cfg, _, branches = small_run
+    for branch in branches.unloading:
+        speed = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
+                                   cfg.fit.sound_speed_min_points)
+        attrs = branch.attrs
+        moduli = np.array(attrs["top_tangent_moduli_Pa"])
+        left_out = attrs["settled_pressure"] / (2.0 * np.diag(moduli).mean())
+        tangent = attrs["top_tangent_sound_speed_m_s"]
+        assert abs(tangent - speed.c) <= 2.0 * speed.error + left_out * speed.c, \
+            (branch.rho_max, tangent, speed)
+        np.testing.assert_allclose(moduli, moduli.T, rtol=1e-6)
 
 
 @pytest.mark.slow

@@ -205,6 +205,11 @@ class UnloadingConfig:
         "take: a loose granular RVE at rest creeps for tens of crossings, and its creep would "
         "pass for the unloading slope that gives c; the trend and the scatter go into c's "
         "error; 0 = no such wait", "-", min=0.0, max=1.0)
+    tangent: bool = spec(
+        "quasi_static: at rho_max, once settled, also compute the RVE's static tangent (one "
+        "sparse linear solve, fem/tangent.py): the walls' moduli and c(rho_max) from them, an "
+        "independent check of the c the stairs give (kept as the branch's "
+        "top_tangent_sound_speed_m_s and the table's c_tangent)")
     stair_crossings: float = spec(
         "quasi_static: the time the walls take for one stair, in wave crossings (a smooth "
         "triangular velocity pulse)", "-", min=0.1)

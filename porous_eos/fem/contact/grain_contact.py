@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -125,6 +126,30 @@ class GrainContact:
         self.friction_power = power
         self.friction_work += power * dt
         return energy
+
+    def springs(self, x, v):
+        """The springs active at positions x, velocities v, found as :meth:`add_forces` finds
+        them but into fresh records, so that the term and its checkpointed state are left as
+        they were: (nodes (n, 4) = the node and its face's three, weights (n, 3), k (n,) N/m).
+        The static tangent's contact part (contact/stiffness.py)."""
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        v = np.ascontiguousarray(v, dtype=np.float64)
+        term = self
+        snodes = self.surface.snodes
+        if self._x_build is None or np.max(np.sum((x[snodes] - self._x_build) ** 2, axis=1)) \
+                > (0.5 * self.margin) ** 2:
+            # its candidate lists may miss a pair now: a copy, built here
+            term = copy.deepcopy(self)
+            term.rebuild(x)
+        rec = new_records(len(term.cand.run_snode))
+        # infinite moves: no candidate pruned, every record evaluated
+        narrow_phase(x, v, term.surface, term.cand, rec, np.full(len(snodes), np.inf),
+                     np.full(len(term.surface.tris), np.inf), term._cap_coeff, term.reach ** 2,
+                     term.friction, term.friction_velocity, term.travel)
+        active = np.flatnonzero(rec.active)
+        s = term.surface
+        nodes = np.column_stack([s.snodes[term.cand.run_snode[active]], s.tris[rec.tri[active]]])
+        return nodes.astype(np.int64), rec.w[active].copy(), rec.k[active].copy()
 
     def state_arrays(self) -> dict:
         """What a checkpoint must keep: the forces depend on x alone (the candidate lists hold

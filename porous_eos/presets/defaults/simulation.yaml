@@ -25,6 +25,8 @@ simulation:
     hold_crossings: 40.0     # ... at most this many wave crossings L / c_L
     top_drift_tolerance: 0.1 # at rho_max: wait until the creep over the fine stairs' time is
                              #   < 10 % of their drop (a 5 % error of c at most)
+    tangent: true            # at rho_max, settled: c also from the RVE's static tangent (one
+                             #   sparse solve), beside the stairs' c
     stair_crossings: 1.0     # a stair's wall pulse lasts one crossing
     max_stairs: 40
     workers: 1               # branches one after the other; N: N one-thread processes (pays

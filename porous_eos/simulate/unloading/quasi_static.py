@@ -23,9 +23,10 @@ import numpy as np
 from ...branches import Branch
 from ...fem.solver import FemSolver
 from ...fem.state import StopWhen
+from ...fem.tangent import wall_tangent
 from ...fem.walls import WallProgramme
 from .. import interrupt, workfolder
-from ..protocol import crossing_time, stair_programme, stop_programme
+from ..protocol import crossing_time, moving_axes, stair_programme, stop_programme
 from ..rve import RunContext, to_branch_history
 from ..workfolder import load_state, save_state
 from .base import NoBranch, UnloadingJob, end_pressure
@@ -119,6 +120,16 @@ def hold_at_top(solver: FemSolver, crossing: float, unloading, held: float) -> d
         solver.damping = damping
 
 
+def tangent_at_rest(solver: FemSolver, sim) -> dict:
+    """The static tangent of the RVE settled at ρmax (fem/tangent.py): c(ρmax) for the
+    protocol's moving axes and the walls' moduli, for the branch's attributes (``top_*``)."""
+    tangent = wall_tangent(solver)
+    return {"tangent_sound_speed_m_s": tangent.sound_speed(moving_axes(sim))
+            if tangent.converged else None,
+            "tangent_moduli_Pa": tangent.moduli.tolist(), "tangent_springs": tangent.springs,
+            "tangent_iterations": list(tangent.iterations), "tangent_seconds": tangent.seconds}
+
+
 def stop_and_settle(ctx: RunContext, checkpoint, settle, crossing: float, rho_max: float):
     """The RVE of ``checkpoint`` (the loading at ρmax) brought to rest: the walls decelerate
     over ``unloading.stop_crossings`` and ``settle`` holds it until its pressure moves by less
@@ -179,6 +190,8 @@ def unload_quasi_static(ctx: RunContext, job: UnloadingJob) -> Branch:
         top = hold_at_top(solver, crossing, unloading, held)
         settled &= top.get("settled", True)
         held += top.get("crossings", 0.0)
+        if unloading.tangent:
+            top.update(tangent_at_rest(solver, sim))
         p_top = solver.pressure()
         # The first density step assumes the solid's stiffness, K / rho_s (the stiffest a
         # branch can be: the first stair then undershoots its drop, and a short first stair is

@@ -1,0 +1,51 @@
+"""The penalty springs' stiffness at a state (NumPy): the contact part of the RVE's static
+tangent (porous_eos.fem.tangent).
+
+An active record pushes its node p with k (q - p), q = sum_i w_i x_i the nearest point of the
+face. To first order in a displacement u, q - p changes by P (sum_i w_i u_i - u_p): with q inside
+the face P = n n^T (n the unit normal, (q - p) / |q - p|; q slides in the plane), with q on an
+edge of tangent t P = I - t t^T (q slides along the edge), at a vertex P = I. So each spring
+adds k c_a c_b P to the node blocks (a, b) of (p, face nodes), c = (-1, w_1, w_2, w_3). The
+turning of n or t under a move (a force times a rotation, relative size gap / h) is left out
+with the elements' initial-stress part. Friction adds nothing: the regularized Coulomb
+force follows the sliding velocity, and a state at rest has no stick spring, so with
+``contact.friction`` > 0 the tangent is the frictionless one (a lower bound).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..element.stiffness import block_triplets
+
+
+def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: np.ndarray):
+    """COO triplets (N/m) of springs between node ``nodes[:, 0]`` and the face point of
+    ``nodes[:, 1:]`` (barycentric ``weights``, (n, 3)), stiffness ``k`` (n,) N/m."""
+    p = x[nodes[:, 0]]
+    corners = x[nodes[:, 1:]]
+    q = np.einsum("ri,rij->rj", weights, corners)
+    n = q - p
+    gap = np.linalg.norm(n, axis=1)
+    face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    face /= np.linalg.norm(face, axis=1, keepdims=True)
+    # a node on the face: the face's normal (the sign drops out)
+    on_face = gap <= 1e-12 * np.linalg.norm(corners[:, 1] - corners[:, 0], axis=1)
+    n[~on_face] /= gap[~on_face, None]
+    n[on_face] = face[on_face]
+    # which part of the face q lies on (Ericson's regions give exact zero weights): inside,
+    # q - p follows the face's normal motion only; on an edge, everything across the edge;
+    # at a vertex, the vertex
+    zeros = np.sum(weights == 0.0, axis=1)
+    projector = np.einsum("ri,rj->rij", n, n)
+    edge = np.flatnonzero(zeros == 1)
+    if len(edge):
+        ends = np.argsort(weights[edge] == 0.0, axis=1, kind="stable")[:, :2]
+        t = corners[edge, ends[:, 1]] - corners[edge, ends[:, 0]]
+        t /= np.linalg.norm(t, axis=1, keepdims=True)
+        projector[edge] = np.eye(3) - np.einsum("ri,rj->rij", t, t)
+    projector[zeros == 2] = np.eye(3)
+    coef = np.column_stack([-np.ones(len(k)), weights])
+    blocks = (k[:, None, None] * np.einsum("ra,rb->rab", coef, coef))[:, :, :, None, None] \
+        * projector[:, None, None, :, :]
+    return block_triplets(nodes, blocks)
