@@ -189,6 +189,28 @@ def branch_sound_speed(branch: Branch, fraction: float, min_points: int) -> Soun
                       creep)
 
 
+def tangent_sound_speed(branch: Branch) -> SoundSpeed:
+    """c(ρmax) from the RVE's static tangent at rest, as the branch kept it
+    (fit.sound_speed_source 'tangent'). Its error is the order of what the tangent leaves out
+    (fem/tangent.py: the initial-stress terms), c P / (2 M) with P the pressure at rest and M
+    the walls' mean modulus. :class:`FitError` where the branch has no tangent, or where its
+    bulk modulus ρ c^2 is below P: no elastic stiffness holds that pressure, the state is a
+    mechanism that creeps (the draft RVE at 1784 kg/m^3: 15 m/s)."""
+    where = f"unloading branch rho_max = {branch.rho_max:g} kg/m^3"
+    c = branch.attrs.get("top_tangent_sound_speed_m_s")
+    if c is None:
+        raise FitError(f"{where}: no static tangent at rest (fit.sound_speed_source 'tangent' "
+                       "needs simulation.unloading.tangent and the quasi_static method)")
+    p_rest = float(branch.pressure[0])
+    if branch.rho_max * c * c < p_rest:
+        raise FitError(f"{where}: the RVE at rest has no elastic stiffness: its static "
+                       f"tangent's bulk modulus rho c^2 = {branch.rho_max * c * c / 1e6:.3g} MPa "
+                       f"is below its pressure {p_rest / 1e6:.3g} MPa (a mechanism: it creeps)")
+    modulus = float(np.mean(np.diag(np.asarray(branch.attrs["top_tangent_moduli_Pa"]))))
+    error = c * p_rest / (2.0 * modulus)
+    return SoundSpeed(branch.rho_max, c, c, 0.0, error, 1)
+
+
 def creep_error(branch: Branch, c: float, n: int) -> float:
     """The error of c that the RVE's creep at rest leaves (module doc): the pressure's trend
     and scatter at ρmax (the branch's ``top_drift_rate_Pa_s``, ``top_scatter_Pa``, from the
@@ -309,7 +331,7 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
     c_tangent = tangent_sound_speeds(branches, speeds)
     quality = _quality(load, loading.residual, shapes, c_raw, c_err, c_mono, skipped, lk, ck,
                        rho_last, rho_s)
-    if np.any(np.isfinite(c_tangent)):
+    if cfg.sound_speed_source == "stairs" and np.any(np.isfinite(c_tangent)):
         quality["sound_speed_tangent_rel_deviation_max"] = Quantity(
             float(np.nanmax(np.abs(c_tangent - c_raw) / c_raw)), "1")
     return EosTables(
@@ -377,7 +399,8 @@ def _sound_speed_curve(branches: Branches, rho0: float, rho_top: float, rho_s: f
     speeds, skipped = [], []
     for h in branches.unloading:
         try:
-            speeds.append(branch_sound_speed(h, cfg.sound_speed_drop_fraction,
+            speeds.append(tangent_sound_speed(h) if cfg.sound_speed_source == "tangent" else
+                          branch_sound_speed(h, cfg.sound_speed_drop_fraction,
                                              cfg.sound_speed_min_points))
         except FitError as exc:
             skipped.append((float(h.rho_max), str(exc)))

@@ -45,6 +45,23 @@ def test_known_pressure_and_speed_offsets_are_recovered():
         assert v == pytest.approx(-0.2)
 
 
+def test_the_tangent_s_sound_speed_is_compared_beside_the_stairs():
+    """A model whose static tangent reads 5 % above its stairs' c (and has none at one branch,
+    NaN) gets its own error entries, +5 % where the tangent has neighbours; without a tangent
+    there are none."""
+    model = _model_from_data(scale_c=0.8)
+    assert "sound_speed_tangent_rel_error" not in compare(model)
+    model.sound_speed_tangent = 1.05 * model.sound_speed
+    model.sound_speed_tangent[0] = np.nan
+    m = compare(model)
+    tangent = m["sound_speed_tangent_rel_error"]
+    assert tangent["1674.0"] is None                 # its only neighbour below is NaN
+    for key, value in tangent.items():
+        if value is not None:
+            assert value == pytest.approx(0.8 * 1.05 - 1.0)
+    assert m["sound_speed_rel_error"]["2300.0"] == pytest.approx(-0.2)
+
+
 def test_absolute_convention_differs_when_solid_densities_differ():
     m = compare(_model_from_data(solid=2650.0))
     # at equal absolute density the model (shifted right by 0.34 %) is softer

@@ -349,6 +349,13 @@ class FitConfig:
     sound_speed_min_points: int = spec(
         "fewest recorded points a sound-speed slope fit uses (more are taken if X holds fewer)",
         min=3)
+    sound_speed_source: str = spec(
+        "where c(rho_max) comes from: 'stairs' fits the slope of each branch's first stairs; "
+        "'tangent' takes the RVE's static tangent at rest (simulation.unloading.tangent), whose "
+        "error is the order of the terms it leaves out, P / (2 M) of c; a branch whose tangent "
+        "bulk modulus rho c^2 is below its pressure at rest (a mechanism: the packing creeps) "
+        "gives none. With 'tangent' the fine stairs are not needed (stair_drops [0.35])",
+        choices=("stairs", "tangent"))
     zero_pressure_fraction: float = spec(
         "an unloading branch counts as unloaded once its pressure is below this fraction of "
         "its peak; a branch ending above it is extended linearly to zero", "-",

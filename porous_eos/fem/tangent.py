@@ -40,6 +40,8 @@ REGULARIZATION = 1e-9
 #: far better than 1e-6), and the most iterations (a grain-preconditioned RVE takes tens)
 CG_TOLERANCE = 1e-8
 CG_MAX_ITERATIONS = 2000
+#: tets assembled at a time (their 12 x 12 blocks and indices, ~3.5 kB a tet)
+ASSEMBLY_TETS = 20000
 
 
 @dataclass(frozen=True)
@@ -67,20 +69,28 @@ def wall_tangent(solver) -> WallTangent:
     start = time.perf_counter()
     s = solver.state
     x = s.x
-    parts = [elastic_stiffness(x, solver.tets, solver.material.bulk_modulus,
-                               solver.material.shear_modulus)]
+    n = 3 * len(x)
+    body = np.repeat(np.asarray(getattr(solver.mesh, "node_body", np.zeros(len(x), np.int64))), 3)
+    stiffness = grains = sp.csr_matrix((n, n))
+
+    def add(rows, cols, values):
+        # the whole matrix, and each grain's own block (the preconditioner)
+        nonlocal stiffness, grains
+        stiffness = stiffness + sp.coo_matrix((values, (rows, cols)), shape=(n, n)).tocsr()
+        same = body[rows] == body[cols]
+        grains = grains + sp.coo_matrix((values[same], (rows[same], cols[same])),
+                                        shape=(n, n)).tocsr()
+
+    # in slices of tets: the element blocks of a paper-sized RVE would take gigabytes at once
+    for first in range(0, len(solver.tets), ASSEMBLY_TETS):
+        add(*elastic_stiffness(x, solver.tets[first:first + ASSEMBLY_TETS],
+                               solver.material.bulk_modulus, solver.material.shear_modulus))
     springs = 0
     for term in solver.force_terms:
         if hasattr(term, "springs"):
             nodes, weights, k = term.springs(x, s.v)
-            parts.append(spring_stiffness(x, nodes, weights, k))
+            add(*spring_stiffness(x, nodes, weights, k))
             springs += len(k)
-    n = 3 * len(x)
-    rows, cols, values = (np.concatenate(p) for p in zip(*parts))
-    stiffness = sp.coo_matrix((values, (rows, cols)), shape=(n, n)).tocsr()
-    body = np.repeat(np.asarray(getattr(solver.mesh, "node_body", np.zeros(len(x), np.int64))), 3)
-    same = body[rows] == body[cols]
-    grains = sp.coo_matrix((values[same], (rows[same], cols[same])), shape=(n, n)).tocsr()
 
     held = np.zeros(n, dtype=bool)
     wall_nodes = []          # per axis: (nodes on its low wall, on its high wall), held or not

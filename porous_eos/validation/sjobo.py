@@ -100,6 +100,9 @@ class ModelEos:
     uncertainty_sources: tuple[str, ...] = ()
     #: each source's own bands: {source: {"loading": band, "sound_speed": band}}, same units
     uncertainty_parts: dict = field(default_factory=dict)
+    #: m/s at rho_max: c from the RVE's static tangent at rest (NaN where a branch has none);
+    #: None: the file has no tangent
+    sound_speed_tangent: np.ndarray | None = None
 
 #: the zoomed loading panel: the measured range, on a log pressure axis
 ZOOM_DENSITY = (1650.0, 2350.0)
@@ -166,6 +169,13 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
         out[f"sound_speed_rel_error{convention}"] = _keyed(sp.density[meas], errors[meas])
         out[f"sound_speed_rel_error_extrapolated{convention}"] = _keyed(sp.density[~meas],
                                                                         errors[~meas])
+        if model.sound_speed_tangent is not None:
+            ok = np.isfinite(model.sound_speed_tangent)
+            errors = _rel_errors(lambda rho: _interp_or_nan(rho, model.rho_max[ok],
+                                                            model.sound_speed_tangent[ok]),
+                                 sp, sp.density * factor)
+            out[f"sound_speed_tangent_rel_error{convention}"] = _keyed(sp.density[meas],
+                                                                       errors[meas])
     _add_uncertainty(out, model, data, to_model)
     measured = data.loading.density[data.loading.where("measured")]
     out["loading_rms_range_kg_m3"] = [float(measured.min()), float(measured.max())]
@@ -255,6 +265,9 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
                         model.sound_speed + model.sound_speed_uncertainty, color="C0",
                         alpha=0.2, label="model uncertainty (" +
                                          " + ".join(model.uncertainty_sources) + ")")
+    if model.sound_speed_tangent is not None:
+        ax.plot(model.rho_max, model.sound_speed_tangent, "x", color="C3", ms=8,
+                label="c from the RVE's static tangent at rest")
     sp = data.sound_speed
     for kind, style in (("measured", dict(marker="s", color="k")),
                         ("extrapolated", dict(marker="^", color="0.4")),
@@ -322,6 +335,8 @@ def model_from_eos_file(path) -> ModelEos:
         loading_density=t.loading_density[keep], loading_pressure=t.loading_pressure[keep],
         rho_max=np.asarray(t.sound_speed_rho_max), sound_speed=np.asarray(t.sound_speed_c),
         sound_speed_error=np.asarray(t.sound_speed_c_error),
+        sound_speed_tangent=np.asarray(t.sound_speed_c_tangent)
+        if len(t.sound_speed_c_tangent) else None,
         solid_density=float(t.solid_density), initial_density=float(t.initial_density),
         porosity=float(eos.packing.porosity),
         unloading=[(float(b.rho_max), b.density, b.pressure) for b in eos.branches.unloading],

@@ -127,7 +127,7 @@ def tangent_at_rest(solver: FemSolver, sim) -> dict:
     return {"tangent_sound_speed_m_s": tangent.sound_speed(moving_axes(sim))
             if tangent.converged else None,
             "tangent_moduli_Pa": tangent.moduli.tolist(), "tangent_springs": tangent.springs,
-            "tangent_iterations": list(tangent.iterations), "tangent_seconds": tangent.seconds}
+            "tangent_iterations": list(tangent.iterations)}
 
 
 def stop_and_settle(ctx: RunContext, checkpoint, settle, crossing: float, rho_max: float):
