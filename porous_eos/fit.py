@@ -192,23 +192,23 @@ def branch_sound_speed(branch: Branch, fraction: float, min_points: int) -> Soun
 def tangent_sound_speed(branch: Branch) -> SoundSpeed:
     """c(ρmax) from the RVE's static tangent at rest, as the branch kept it
     (fit.sound_speed_source 'tangent'). Its error is the order of what the tangent leaves out
-    (fem/tangent.py: the initial-stress terms), c P / (2 M) with P the pressure at rest and M
-    the walls' mean modulus. :class:`FitError` where the branch has no tangent, or where its
-    bulk modulus ρ c^2 is below P: no elastic stiffness holds that pressure, the state is a
+    (fem/tangent.py: the initial-stress terms, P against the tangent bulk modulus ρ c^2):
+    c P / (2 ρ c^2). :class:`FitError` where the branch has no tangent, or where ρ c^2 is below
+    P (that error would pass c / 2): no elastic stiffness holds that pressure, the state is a
     mechanism that creeps (the draft RVE at 1784 kg/m^3: 15 m/s)."""
     where = f"unloading branch rho_max = {branch.rho_max:g} kg/m^3"
     c = branch.attrs.get("top_tangent_sound_speed_m_s")
     if c is None:
         raise FitError(f"{where}: no static tangent at rest (fit.sound_speed_source 'tangent' "
-                       "needs simulation.unloading.tangent and the quasi_static method)")
+                       "needs simulation.unloading.tangent and the quasi_static method; or its "
+                       "solve did not converge)")
     p_rest = float(branch.pressure[0])
-    if branch.rho_max * c * c < p_rest:
+    bulk = branch.rho_max * c * c
+    if bulk < p_rest:
         raise FitError(f"{where}: the RVE at rest has no elastic stiffness: its static "
-                       f"tangent's bulk modulus rho c^2 = {branch.rho_max * c * c / 1e6:.3g} MPa "
-                       f"is below its pressure {p_rest / 1e6:.3g} MPa (a mechanism: it creeps)")
-    modulus = float(np.mean(np.diag(np.asarray(branch.attrs["top_tangent_moduli_Pa"]))))
-    error = c * p_rest / (2.0 * modulus)
-    return SoundSpeed(branch.rho_max, c, c, 0.0, error, 1)
+                       f"tangent's bulk modulus rho c^2 = {bulk / 1e6:.3g} MPa is below its "
+                       f"pressure {p_rest / 1e6:.3g} MPa (a mechanism: it creeps)")
+    return SoundSpeed(branch.rho_max, c, c, 0.0, c * p_rest / (2.0 * bulk), 1)
 
 
 def creep_error(branch: Branch, c: float, n: int) -> float:

@@ -329,33 +329,31 @@ def test_branch_ending_under_load_with_a_flat_tail_continues_along_its_secant():
     assert shape.rho_zero == pytest.approx(1900.0 - 1e6 / secant)
 
 
-def _with_tangent(branch, c, modulus):
-    """``branch`` with a static tangent at rest of sound speed c (m/s) and walls' modulus
-    (diagonal) M (Pa), as quasi_static.tangent_at_rest keeps it."""
-    moduli = np.full((3, 3), 0.3 * modulus) + np.eye(3) * 0.7 * modulus
-    attrs = dict(branch.attrs, top_tangent_sound_speed_m_s=float(c),
-                 top_tangent_moduli_Pa=moduli.tolist())
+def _with_tangent(branch, c):
+    """``branch`` with a static tangent at rest of sound speed c (m/s), as
+    quasi_static.tangent_at_rest keeps it."""
+    attrs = dict(branch.attrs, top_tangent_sound_speed_m_s=float(c))
     return Branch(time=branch.time, density=branch.density, pressure=branch.pressure,
                   rho_max=branch.rho_max, attrs=attrs)
 
 
 def test_the_tangent_source_takes_each_branch_s_static_tangent(exact, cfg):
     """fit.sound_speed_source 'tangent': c(rho_max) is the branch's tangent c (here 3 % off the
-    stairs' slope, so the two sources differ), its error c P / (2 M); the stairs' fit stays
+    stairs' slope, so the two sources differ), its error c P / (2 rho c^2); the stairs' fit stays
     the default, with the tangent beside it as c_tangent and its deviation in /quality; a
     branch with no elastic stiffness (rho c^2 below its pressure at rest) gives none, and a
     branch without a tangent is named."""
     b, stairs = exact
     c_t = 1.03 * true_c(RHO_MAX)
-    modulus = 50e9
-    unloading = [_with_tangent(h, c, modulus) for h, c in zip(b.unloading, c_t)]
+    unloading = [_with_tangent(h, c) for h, c in zip(b.unloading, c_t)]
     with_tangent = Branches(loading=b.loading, unloading=unloading,
                             solid_density=b.solid_density, bulk_modulus=b.bulk_modulus)
     tangent_cfg = dataclasses.replace(cfg, sound_speed_source="tangent")
     t = fit_branches(with_tangent, tangent_cfg)
     np.testing.assert_allclose(t.sound_speed_c_raw, c_t, rtol=1e-12)
     p_rest = np.array([h.pressure[0] for h in b.unloading])
-    np.testing.assert_allclose(t.sound_speed_c_error, c_t * p_rest / (2 * modulus), rtol=1e-12)
+    rho_max = np.array([h.rho_max for h in b.unloading])
+    np.testing.assert_allclose(t.sound_speed_c_error, p_rest / (2 * rho_max * c_t), rtol=1e-12)
     beside = fit_branches(with_tangent, cfg)
     np.testing.assert_allclose(beside.sound_speed_c_raw, stairs.sound_speed_c_raw, rtol=1e-12)
     np.testing.assert_allclose(beside.sound_speed_c_tangent, c_t, rtol=1e-12)
@@ -363,7 +361,7 @@ def test_the_tangent_source_takes_each_branch_s_static_tangent(exact, cfg):
         pytest.approx(0.03, rel=1e-9)
     # a mechanism: rho c^2 below the pressure at rest
     floppy = np.sqrt(0.5 * p_rest[0] / b.unloading[0].rho_max)
-    unloading[0] = _with_tangent(b.unloading[0], floppy, modulus)
+    unloading[0] = _with_tangent(b.unloading[0], floppy)
     t = fit_branches(Branches(loading=b.loading, unloading=unloading,
                               solid_density=b.solid_density, bulk_modulus=b.bulk_modulus),
                      tangent_cfg)

@@ -18,7 +18,7 @@ from porous_eos.simulate import unloading as unloading_methods
 from porous_eos.simulate.unloading import equilibrium, quasi_static
 from porous_eos.errors import UserError
 from porous_eos.fem.solver import FemSolver
-from porous_eos.fit import branch_sound_speed
+from porous_eos.fit import branch_sound_speed, tangent_sound_speed
 from porous_eos.fem.state import StopWhen
 from porous_eos.fem.walls import WallProgramme
 from porous_eos.meshing import mesh_packing
@@ -217,20 +217,18 @@ def test_the_top_of_each_unloading_is_elastic(small_run):
 def test_the_static_tangent_at_rest_gives_the_stairs_c(small_run):
     """Two independent measures of c(rho_max) on the same settled state: the stairs' fit
     (dynamic holds, fit.branch_sound_speed) and the RVE's static tangent (one sparse solve,
-    fem/tangent.py) agree within twice the fit's error plus the terms the tangent leaves out,
-    of relative size P / (2 M) with M the walls' modulus (the initial-stress stiffness; at
-    2.2 GPa on 93 GPa, 1.2 %). The walls' moduli are symmetric (Betti)."""
+    fem/tangent.py) agree within twice the fit's error plus the order of the terms the tangent
+    leaves out (fit.tangent_sound_speed: P / (2 rho c^2) of c; 3 % at 2.2 GPa). The triaxial
+    move raises every axis's wall stress."""
     cfg, _, branches = small_run
     for branch in branches.unloading:
         speed = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
                                    cfg.fit.sound_speed_min_points)
-        attrs = branch.attrs
-        moduli = np.array(attrs["top_tangent_moduli_Pa"])
-        left_out = attrs["settled_pressure"] / (2.0 * np.diag(moduli).mean())
-        tangent = attrs["top_tangent_sound_speed_m_s"]
-        assert abs(tangent - speed.c) <= 2.0 * speed.error + left_out * speed.c, \
+        tangent = tangent_sound_speed(branch)
+        assert abs(tangent.c - speed.c) <= 2.0 * speed.error + tangent.error, \
             (branch.rho_max, tangent, speed)
-        np.testing.assert_allclose(moduli, moduli.T, rtol=1e-6)
+        change = np.array(branch.attrs["top_tangent_stress_change_Pa"])
+        assert np.all(change > 0)
 
 
 @pytest.mark.slow
@@ -332,7 +330,7 @@ def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method, 
     allow (measured: 0.2 % of P(rho_max) with the paper's holds to 2 % of a stair's drop; the
     default's 5 % of a 35 % stair allow 1.75 %); the paper's continuous reversal at half the
     loading speed is a release wave and misses it."""
-    from porous_eos.fit import branch_sound_speed
+    from porous_eos.fit import branch_sound_speed, tangent_sound_speed
 
     unloading = {"method": method, **(PAPER_STAIRS if stairs == "paper" else {}),
                  **({"equilibrium": "relaxation"} if stairs == "relaxation" else {})}

@@ -207,7 +207,7 @@ class UnloadingConfig:
         "error; 0 = no such wait", "-", min=0.0, max=1.0)
     tangent: bool = spec(
         "quasi_static: at rho_max, once settled, also compute the RVE's static tangent (one "
-        "sparse linear solve, fem/tangent.py): the walls' moduli and c(rho_max) from them, an "
+        "sparse linear solve, fem/tangent.py): c(rho_max) from the walls' stiffness, an "
         "independent check of the c the stairs give (kept as the branch's "
         "top_tangent_sound_speed_m_s and the table's c_tangent)")
     stair_crossings: float = spec(
@@ -352,9 +352,9 @@ class FitConfig:
     sound_speed_source: str = spec(
         "where c(rho_max) comes from: 'stairs' fits the slope of each branch's first stairs; "
         "'tangent' takes the RVE's static tangent at rest (simulation.unloading.tangent), whose "
-        "error is the order of the terms it leaves out, P / (2 M) of c; a branch whose tangent "
-        "bulk modulus rho c^2 is below its pressure at rest (a mechanism: the packing creeps) "
-        "gives none. With 'tangent' the fine stairs are not needed (stair_drops [0.35])",
+        "error is the order of the terms it leaves out, P / (2 rho c^2) of c; a branch whose "
+        "tangent bulk modulus rho c^2 is below its pressure at rest (a mechanism: the packing "
+        "creeps) gives none. With 'tangent' the fine stairs are not needed (stair_drops [0.35])",
         choices=("stairs", "tangent"))
     zero_pressure_fraction: float = spec(
         "an unloading branch counts as unloaded once its pressure is below this fraction of "

@@ -6,7 +6,8 @@ plastic tets unload elastically) and the springs of the force terms that have th
 contact's active penalty springs, contact/stiffness.py). The walls hold, as in the solver, the
 normal coordinate of every node on them; their tangential motion is free. A unit compressive
 strain of axis j (its high wall moved in by its box size) gives the wall reactions, hence
-``moduli[i, j]``: the change of axis i's compressive wall stress per unit strain of axis j (Pa).
+``moduli[i, j]``: the change of axis i's compressive wall stress per unit strain of axis j (Pa);
+the protocol asks for its own move only (all its moving axes at once: one solve).
 
 Left out, together: the elements' initial-stress stiffness, the springs' turning normals and the
 change of the wall areas. In a homogeneous state the first and the last cancel exactly
@@ -36,9 +37,10 @@ from .element.stiffness import elastic_stiffness
 
 #: the diagonal's share added to the free block (module doc)
 REGULARIZATION = 1e-9
-#: conjugate gradients: the residual's share of the right-hand side at the end (c is then good to
-#: far better than 1e-6), and the most iterations (a grain-preconditioned RVE takes tens)
-CG_TOLERANCE = 1e-8
+#: conjugate gradients: the residual's share of the right-hand side at the end (c then moves by
+#: < 1e-6 against 1e-10 on the draft RVE), and the most iterations (a grain-preconditioned RVE
+#: takes tens, a loose one near a mechanism hundreds)
+CG_TOLERANCE = 1e-6
 CG_MAX_ITERATIONS = 2000
 #: tets assembled at a time (their 12 x 12 blocks and indices, ~3.5 kB a tet)
 ASSEMBLY_TETS = 20000
@@ -46,26 +48,41 @@ ASSEMBLY_TETS = 20000
 
 @dataclass(frozen=True)
 class WallTangent:
-    """The walls' stiffness at a state (module doc)."""
+    """The walls' stiffness at a state (module doc), for the wall moves ``strains``."""
 
-    moduli: np.ndarray   # (3, 3) Pa: d sigma_i / d strain_j, compression positive
-    density: float       # kg/m^3 at the state
-    springs: int         # active contact springs in the tangent
-    dofs: int            # free degrees of freedom solved for
-    seconds: float       # wall-clock time of the assembly and solve
-    iterations: tuple    # conjugate-gradient iterations of the three strains
-    converged: bool      # all three reached CG_TOLERANCE
+    strains: np.ndarray        # (m, 3): compressive strain of each axis in each wall move
+    stress_change: np.ndarray  # (m, 3) Pa: each axis's compressive wall stress change per move
+    density: float             # kg/m^3 at the state
+    springs: int               # active contact springs in the tangent
+    dofs: int                  # free degrees of freedom solved for
+    seconds: float             # wall-clock time of the assembly and solve
+    iterations: tuple          # conjugate-gradient iterations of each move
+    converged: bool            # every move reached CG_TOLERANCE
+
+    @property
+    def moduli(self) -> np.ndarray:
+        """(3, 3) Pa, d sigma_i / d strain_j (the moves must span the three axes)."""
+        return np.linalg.solve(self.strains, self.stress_change).T
 
     def sound_speed(self, axes=(0, 1, 2)) -> float:
         """c = sqrt(dP/drho) (m/s) for equal strains of ``axes`` (the protocol's moving axes),
-        P the mean of the three axes' wall stresses, as the solver's pressure."""
-        axes = list(axes)
-        dp = self.moduli[:, axes].sum(axis=1).mean()
+        P the mean of the three axes' wall stresses, as the solver's pressure. The move must
+        be one of ``strains`` or a combination of them."""
+        move = np.zeros(3)
+        move[list(axes)] = 1.0
+        weights, *_ = np.linalg.lstsq(self.strains.T, move, rcond=None)
+        if not np.allclose(weights @ self.strains, move, atol=1e-12):
+            raise ValueError(f"no tangent for a strain of axes {tuple(axes)}")
+        dp = float((weights @ self.stress_change).mean())
         return float(np.sqrt(max(dp, 0.0) / (self.density * len(axes))))
 
 
-def wall_tangent(solver) -> WallTangent:
-    """The :class:`WallTangent` of ``solver``'s state (a FemSolver, its state left unchanged)."""
+def wall_tangent(solver, strains=None) -> WallTangent:
+    """The :class:`WallTangent` of ``solver``'s state (a FemSolver, its state left unchanged)
+    for the wall moves ``strains`` ((m, 3): each axis's compressive strain, its high wall moved
+    in by that share of its size; default the unit strain of each axis alone, which gives the
+    moduli). Each move costs one solve."""
+    strains = np.eye(3) if strains is None else np.atleast_2d(np.asarray(strains, float))
     start = time.perf_counter()
     s = solver.state
     x = s.x
@@ -109,9 +126,9 @@ def wall_tangent(solver) -> WallTangent:
     k_ff = stiffness[free][:, free]
     k_ff = (k_ff + sp.diags(REGULARIZATION * k_ff.diagonal())).tocsc()
     k_fh = stiffness[free][:, fixed]
-    moves = np.zeros((n, 3))
+    moves = np.zeros((n, len(strains)))
     for j in range(3):
-        moves[3 * wall_nodes[j][1] + j, j] = -size[j]   # the high wall in by a unit strain
+        moves[3 * wall_nodes[j][1] + j] = -size[j] * strains[:, j]   # the high wall in
     rhs = -np.asarray(k_fh @ moves[fixed])
     # preconditioner: each grain's own block (its tets, and its share of the springs) factored
     # exactly; no fill between grains, so it stays cheap where the whole matrix's factors do not
@@ -119,21 +136,21 @@ def wall_tangent(solver) -> WallTangent:
     factors = spla.splu((g_ff + sp.diags(REGULARIZATION * g_ff.diagonal())).tocsc())
     by_grain = spla.LinearOperator(k_ff.shape, matvec=factors.solve, dtype=np.float64)
     iterations, converged = [], True
-    for j in range(3):
+    for m in range(len(strains)):
         count = [0]
-        moves[free, j], info = spla.cg(k_ff, rhs[:, j], M=by_grain, rtol=CG_TOLERANCE,
+        moves[free, m], info = spla.cg(k_ff, rhs[:, m], M=by_grain, rtol=CG_TOLERANCE,
                                        maxiter=CG_MAX_ITERATIONS,
                                        callback=lambda _: count.__setitem__(0, count[0] + 1))
         iterations.append(count[0])
         converged &= info == 0
     reactions = stiffness @ moves
     areas = np.array([size[1] * size[2], size[0] * size[2], size[0] * size[1]])
-    moduli = np.zeros((3, 3))
+    stress_change = np.zeros((len(strains), 3))
     for i in range(3):
         lo, hi = wall_nodes[i]
         on = [f for f, w in ((reactions[3 * lo + i].sum(axis=0), 2 * i),
                              (-reactions[3 * hi + i].sum(axis=0), 2 * i + 1)) if active[w]]
         if on:
-            moduli[i] = np.mean(on, axis=0) / areas[i]
-    return WallTangent(moduli, solver.density(), springs, len(free),
+            stress_change[:, i] = np.mean(on, axis=0) / areas[i]
+    return WallTangent(strains, stress_change, solver.density(), springs, len(free),
                        time.perf_counter() - start, tuple(iterations), bool(converged))

@@ -121,13 +121,16 @@ def hold_at_top(solver: FemSolver, crossing: float, unloading, held: float) -> d
 
 
 def tangent_at_rest(solver: FemSolver, sim) -> dict:
-    """The static tangent of the RVE settled at ρmax (fem/tangent.py): c(ρmax) for the
-    protocol's moving axes and the walls' moduli, for the branch's attributes (``top_*``)."""
-    tangent = wall_tangent(solver)
-    return {"tangent_sound_speed_m_s": tangent.sound_speed(moving_axes(sim))
-            if tangent.converged else None,
-            "tangent_moduli_Pa": tangent.moduli.tolist(), "tangent_springs": tangent.springs,
-            "tangent_iterations": list(tangent.iterations)}
+    """The static tangent of the RVE settled at ρmax (fem/tangent.py) for the protocol's move
+    (its moving axes strained alike): c(ρmax) and each axis's wall stress change per unit
+    strain, for the branch's attributes (``top_*``)."""
+    axes = moving_axes(sim)
+    move = np.zeros(3)
+    move[list(axes)] = 1.0
+    tangent = wall_tangent(solver, [move])
+    return {"tangent_sound_speed_m_s": tangent.sound_speed(axes) if tangent.converged else None,
+            "tangent_stress_change_Pa": tangent.stress_change[0].tolist(),
+            "tangent_springs": tangent.springs, "tangent_iterations": list(tangent.iterations)}
 
 
 def stop_and_settle(ctx: RunContext, checkpoint, settle, crossing: float, rho_max: float):
