@@ -200,8 +200,11 @@ def tangent_sound_speed(branch: Branch) -> SoundSpeed:
     c = branch.attrs.get("top_tangent_sound_speed_m_s")
     if c is None:
         raise FitError(f"{where}: no static tangent at rest (fit.sound_speed_source 'tangent' "
-                       "needs simulation.unloading.tangent and the quasi_static method; or its "
-                       "solve did not converge)")
+                       "needs simulation.unloading.tangent and the quasi_static method)")
+    if not branch.attrs.get("top_tangent_converged", True):
+        raise FitError(f"{where}: the static tangent's solve did not converge (iterations "
+                       f"{branch.attrs.get('top_tangent_iterations')}): the RVE at rest is "
+                       "close to a mechanism")
     p_rest = float(branch.pressure[0])
     bulk = branch.rho_max * c * c
     if bulk < p_rest:
@@ -348,9 +351,10 @@ def fit_branches(branches: Branches, cfg) -> EosTables:
 
 def tangent_sound_speeds(branches, speeds) -> np.ndarray:
     """c(ρmax) of each fitted branch (``speeds``) from the RVE's static tangent at rest, as
-    the branch kept it (m/s; NaN where it has none: tangent off, continuous method, no
-    convergence)."""
+    the branch kept it (m/s; NaN where it has none: tangent off, continuous method, a solve
+    that did not converge)."""
     by_rho_max = {b.rho_max: b.attrs.get("top_tangent_sound_speed_m_s")
+                  if b.attrs.get("top_tangent_converged", True) else None
                   for b in branches.unloading}
     return np.array([np.nan if by_rho_max.get(s.rho_max) is None else by_rho_max[s.rho_max]
                      for s in speeds], dtype=np.float64)

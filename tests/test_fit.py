@@ -369,3 +369,11 @@ def test_the_tangent_source_takes_each_branch_s_static_tangent(exact, cfg):
     assert "no elastic stiffness" in t.sound_speed_skipped[0][1]
     with pytest.raises(FitError, match="no static tangent at rest"):
         fit_branches(b, tangent_cfg)
+    # a solve that did not converge gives no c either way
+    stuck = _with_tangent(b.unloading[1], c_t[1])
+    stuck.attrs["top_tangent_converged"] = False
+    unloading[1] = stuck
+    t = fit_branches(Branches(loading=b.loading, unloading=unloading,
+                              solid_density=b.solid_density, bulk_modulus=b.bulk_modulus),
+                     cfg)
+    assert np.isnan(t.sound_speed_c_tangent[1]) and np.isfinite(t.sound_speed_c_tangent[2])

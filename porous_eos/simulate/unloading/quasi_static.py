@@ -128,7 +128,8 @@ def tangent_at_rest(solver: FemSolver, sim) -> dict:
     move = np.zeros(3)
     move[list(axes)] = 1.0
     tangent = wall_tangent(solver, [move])
-    return {"tangent_sound_speed_m_s": tangent.sound_speed(axes) if tangent.converged else None,
+    return {"tangent_sound_speed_m_s": tangent.sound_speed(axes),
+            "tangent_converged": tangent.converged,
             "tangent_stress_change_Pa": tangent.stress_change[0].tolist(),
             "tangent_springs": tangent.springs, "tangent_iterations": list(tangent.iterations)}
 
