@@ -29,8 +29,8 @@ def _timed_tangents():
 
     untimed = quasi_static.wall_tangent
 
-    def timed(solver):
-        tangent = untimed(solver)
+    def timed(solver, strains=None):
+        tangent = untimed(solver, strains)
         SOLVES.append(tangent.seconds)
         return tangent
     quasi_static.wall_tangent = timed
@@ -78,8 +78,9 @@ def report(rows, cfg):
         try:
             t = tangent_sound_speed(branch)
             tangent = f"{t.c:6.0f} +- {t.error:4.0f}     "
-        except UserError:
-            tangent = f"{c_t:6.0f} (mechanism)  "
+        except UserError as exc:
+            why = "mechanism" if "elastic stiffness" in str(exc) else "unconverged"
+            tangent = f"{c_t:6.0f} ({why})"
         deviation = f"{(c_t - s.c) / s.error:+5.1f} sigma" if s is not None and name == \
             "stairs" else "           "
         print(f" {name:8s} {branch.rho_max:7.1f}  {a['settled_pressure'] / a['loading_pressure']:6.0%}"

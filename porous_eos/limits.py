@@ -22,10 +22,13 @@ so it never refuses a run that would fit.
 The memory. The peak resident memory of a run grows by about 480 bytes per tet (nodes are
 ~ tets / 3): the CI build (8 482 tets) peaks at 232 MB, the draft build (14 739) at 240 MB, the
 standard RVE's loading (99 534 tets, 2 threads) at 275 MB, its meshing at 223 MB (measured with
-``/usr/bin/time -v``, 2026-12-18). ``BYTES_PER_TET`` plans twice that: the solver's force buffers
-grow with the kernels' threads (one node array per work chunk), and checkpoints and unloading
-states add copies. Each unloading worker process holds its own RVE. ``BASE_BYTES`` is Python,
-numba, h5py and gmsh loaded.
+``/usr/bin/time -v``, 2026-12-18). The static tangent at rest (``simulation.unloading.tangent``,
+fem/tangent.py) then adds its sparse matrices and the grains' factors: the whole standard build
+(``--estimate-error``, one thread) peaked at 738 MB with it, 494 MB before it (2026-12-23), about
+5.1 kB per tet above the base. ``BYTES_PER_TET`` plans a little more than that: the solver's force
+buffers grow with the kernels' threads (one node array per work chunk), and checkpoints and
+unloading states add copies. Each unloading worker process holds its own RVE. ``BASE_BYTES`` is
+Python, numba, h5py and gmsh loaded.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ TETS_VOLUME = 4.41
 TETS_SURFACE = 17.1
 #: peak resident memory of a run: BASE_BYTES + BYTES_PER_TET per tet (and per worker process)
 BASE_BYTES = 230 * 2**20
-BYTES_PER_TET = 1000
+BYTES_PER_TET = 6000
 #: a run may plan on at most this fraction of the machine's memory
 MEMORY_FRACTION = 0.9
 #: the densest random packing fraction: the smallest box, the fewest elements across a grain

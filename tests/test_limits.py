@@ -36,9 +36,11 @@ def test_the_element_estimate_is_within_ten_percent_of_real_meshes(grains, n, te
 
 
 def test_the_presets_fit_in_a_few_gigabytes():
+    # the paper preset's budget is 4 GiB (the speed issue's bar); its estimate rose from 0.6 to
+    # 2.7 GB with the static tangent's matrices (limits.py), and must fit a 4 GiB machine
     for preset in ("draft", "standard", "paper"):
         est = limits.estimate(load_config(preset))
-        assert est.bytes < 2 * GIB, (preset, est)
+        assert est.bytes < 3 * GIB, (preset, est)
         limits.check_run_size(load_config(preset), memory=4 * GIB)
 
 

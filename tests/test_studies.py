@@ -493,3 +493,17 @@ def test_pool_workers_end_with_a_killed_study(tmp_path):
     else:
         os.kill(worker, signal.SIGKILL)
         pytest.fail("the pool worker outlived its study by 15 s")
+
+
+def test_a_key_added_since_compares_as_what_its_absence_meant():
+    """A study written before fit.sound_speed_source existed fitted the stairs: 'stairs' matches
+    its missing key, 'tangent' does not; simulation.unloading.tangent (a table beside the
+    stairs', no stepped state changed) may differ."""
+    from porous_eos.studies.spread_transfer import config_difference
+
+    old = "fit:\n  knots: 10\nsimulation:\n  unloading:\n    hold_tolerance: 0.05\n"
+    new = ("fit:\n  knots: 10\n  sound_speed_source: {}\nsimulation:\n  unloading:\n"
+           "    hold_tolerance: 0.05\n    tangent: true\n")
+    assert config_difference(new.format("stairs"), old) == []
+    assert config_difference(new.format("tangent"), old) == \
+        [("fit.sound_speed_source", "tangent", "stairs")]

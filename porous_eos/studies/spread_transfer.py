@@ -35,11 +35,12 @@ from ..eos_tables import COMPANION_DATASETS, SPREAD_STATISTIC
 from ..errors import UserError
 from ..io import atomic_path, open_h5, write_dataset
 
-#: config keys that may differ between the file and the study (dotted paths)
+#: config keys that may differ between the file and the study (dotted paths); the static
+#: tangent at rest only adds a table beside the stairs' (it changes no stepped state)
 MAY_DIFFER = frozenset({
     "packing.seed", "simulation.rho_max", "simulation.checkpoint_seconds",
     "simulation.snapshots", "simulation.unloading.workers", "fem.threads", "mesh.processes",
-    "mesh.cache", "mesh.cache_dir"})
+    "mesh.cache", "mesh.cache_dir", "simulation.unloading.tangent"})
 
 
 def _flat(tree, prefix="") -> dict:
@@ -51,10 +52,17 @@ def _flat(tree, prefix="") -> dict:
     return out
 
 
+#: keys added since files were first written, with the value that is what a file written before
+#: the key existed did (a config that lacks one of these reads as that value)
+BEFORE_THE_KEY = {"fit.sound_speed_source": "stairs"}
+
+
 def config_difference(file_config: str, study_config: str) -> list[tuple[str, object, object]]:
     """(key, file value, study value) of every config key that differs and may not (a key one
-    config lacks, from another version of porous-eos, differs)."""
-    a, b = _flat(yaml.safe_load(file_config) or {}), _flat(yaml.safe_load(study_config) or {})
+    config lacks, from another version of porous-eos, differs, unless BEFORE_THE_KEY says what
+    its absence meant)."""
+    a, b = (dict(BEFORE_THE_KEY, **_flat(yaml.safe_load(text) or {}))
+            for text in (file_config, study_config))
     return [(key, a.get(key), b.get(key)) for key in sorted(set(a) | set(b))
             if key not in MAY_DIFFER and a.get(key) != b.get(key)]
 

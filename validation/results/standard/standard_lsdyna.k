@@ -1,6 +1,6 @@
 *KEYWORD
 $ porous-eos 0.1.0 lsdyna export: LS-DYNA *EOS_TABULATED_COMPACTION (EOS 8) and *MAT_SOIL_AND_FOAM (MAT 5)
-$ source: standard.h5 (created 2026-12-23T13:55:58+00:00)
+$ source: standard.h5 (created 2026-12-23T16:32:29+00:00)
 $ units kg-mm-ms: mass kg, length mm, time ms; density kg/mm^3, pressure GPa, speed mm/ms
 $ realization spread (1 sigma, 9 realizations): compaction pressure 0.000462 to 0.0315 GPa at the knots (at most 2.37 % of P); sound speed 4.82e-13 to 78.1 mm/ms at the knots (at most 6.63 % of c)
 $ discretization error (grid convergence index; 2 mesh sizes, finest h = 0.0841 mm, loading assumed order 1): compaction pressure 0.000857 to 2.69 GPa at the knots (at most 125 % of P); sound speed 0 to 951 mm/ms at the knots (at most 54.3 % of c)
