@@ -40,9 +40,9 @@ TANGENT_MODE = {"simulation": {"unloading": {"stair_drops": [0.35], "top_drift_t
                 "fit": {"sound_speed_source": "tangent"}}
 
 
-def branches_from_checkpoints(cfg, mesh, work, peaks, modes):
-    """For each checkpoint, each (name, config) of ``modes`` in turn: (name, rho_max, branch,
-    seconds, steps)."""
+def branches_from_checkpoints(mesh, work, peaks, modes):
+    """For each checkpoint, each (name, config) of ``modes`` in turn: (name, branch, seconds,
+    steps, seconds of its tangent solve)."""
     from porous_eos.simulate.rve import RunContext
     from porous_eos.simulate.unloading.base import UnloadingJob
     from porous_eos.simulate.unloading.quasi_static import unload_quasi_static
@@ -108,7 +108,7 @@ def main():
         sm.run_protocol(mesh, cfg, work, log=lambda *_: None)
         print(f"default build's simulation: {time.perf_counter() - t0:.1f} s")
         peaks = sm.peak_densities(cfg.simulation, sm.RunContext.of(mesh, cfg).initial_density)
-        rows = branches_from_checkpoints(cfg, mesh, work, peaks,
+        rows = branches_from_checkpoints(mesh, work, peaks,
                                          [("stairs", cfg), ("tangent", cfg.replace(TANGENT_MODE))])
     report(rows, cfg)
     for name in ("stairs", "tangent"):
@@ -122,7 +122,7 @@ def main():
     print(f"\nloose peaks {args.loose} kg/m^3 (default protocol); {stamp()}")
     with tempfile.TemporaryDirectory() as work:
         sm.run_protocol(mesh, loose_cfg, work, log=lambda *_: None)
-        rows = branches_from_checkpoints(loose_cfg, mesh, work, loose, [("stairs", loose_cfg)])
+        rows = branches_from_checkpoints(mesh, work, loose, [("stairs", loose_cfg)])
     report(rows, loose_cfg)
     print(f"done; {stamp()}")
 

@@ -68,13 +68,19 @@ class WallTangent:
         """c = sqrt(dP/drho) (m/s) for equal strains of ``axes`` (the protocol's moving axes),
         P the mean of the three axes' wall stresses, as the solver's pressure. The move must
         be one of ``strains`` or a combination of them."""
-        move = np.zeros(3)
-        move[list(axes)] = 1.0
+        move = axes_strain(axes)
         weights, *_ = np.linalg.lstsq(self.strains.T, move, rcond=None)
         if not np.allclose(weights @ self.strains, move, atol=1e-12):
             raise ValueError(f"no tangent for a strain of axes {tuple(axes)}")
         dp = float((weights @ self.stress_change).mean())
         return float(np.sqrt(max(dp, 0.0) / (self.density * len(axes))))
+
+
+def axes_strain(axes) -> np.ndarray:
+    """The wall move that strains ``axes`` alike by one (and the others not), as (3,)."""
+    move = np.zeros(3)
+    move[list(axes)] = 1.0
+    return move
 
 
 def wall_tangent(solver, strains=None) -> WallTangent:
@@ -123,9 +129,10 @@ def wall_tangent(solver, strains=None) -> WallTangent:
         wall_nodes.append((lo, hi))
     free = np.flatnonzero(~held)
     fixed = np.flatnonzero(held)
-    k_ff = stiffness[free][:, free]
+    free_rows = stiffness[free]
+    k_ff = free_rows[:, free]
     k_ff = (k_ff + sp.diags(REGULARIZATION * k_ff.diagonal())).tocsc()
-    k_fh = stiffness[free][:, fixed]
+    k_fh = free_rows[:, fixed]
     moves = np.zeros((n, len(strains)))
     for j in range(3):
         moves[3 * wall_nodes[j][1] + j] = -size[j] * strains[:, j]   # the high wall in

@@ -23,7 +23,7 @@ import numpy as np
 from ...branches import Branch
 from ...fem.solver import FemSolver
 from ...fem.state import StopWhen
-from ...fem.tangent import wall_tangent
+from ...fem.tangent import axes_strain, wall_tangent
 from ...fem.walls import WallProgramme
 from .. import interrupt, workfolder
 from ..protocol import crossing_time, moving_axes, stair_programme, stop_programme
@@ -125,9 +125,7 @@ def tangent_at_rest(solver: FemSolver, sim) -> dict:
     (its moving axes strained alike): c(ρmax) and each axis's wall stress change per unit
     strain, for the branch's attributes (``top_*``)."""
     axes = moving_axes(sim)
-    move = np.zeros(3)
-    move[list(axes)] = 1.0
-    tangent = wall_tangent(solver, [move])
+    tangent = wall_tangent(solver, [axes_strain(axes)])
     return {"tangent_sound_speed_m_s": tangent.sound_speed(axes),
             "tangent_converged": tangent.converged,
             "tangent_stress_change_Pa": tangent.stress_change[0].tolist(),
