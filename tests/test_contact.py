@@ -115,7 +115,8 @@ def reference(contact, x, v=None, **kw):
     return ref.contact_forces(x, v, s.tris, s.tri_body, s.snodes, s.snode_body, s.k_node,
                               s.node_inv_mass,
                               contact.dt_solid, contact.max_omega_dt, contact.reach,
-                              contact.friction, contact.friction_velocity, **kw)
+                              contact.friction, contact.friction_velocity,
+                              contact.stick_ratio, **kw)
 
 
 def numba_forces(contact, x, v=None, dt=0.0):
@@ -408,7 +409,7 @@ def test_friction_opposes_sliding_with_mu_times_normal_force():
     b = cube_body(n + 1, h, origin=(-0.5 * h, -0.5 * h, n * h - g))
     nodes, tets, tris, node_body, tri_body = assemble([a, b])
     contact, k_face, _ = make_contact(nodes, tets, tris, node_body, tri_body, friction=mu,
-                                      friction_velocity=1e-6)
+                                      friction_law="velocity", friction_velocity=1e-6)
     v = np.zeros_like(nodes)
     v[node_body == 1] = [2.0, 1.0, 0.0]                 # B slides over A at sqrt(5) m/s
     f, e = numba_forces(contact, nodes, v, dt=1e-9)
@@ -424,6 +425,79 @@ def test_friction_opposes_sliding_with_mu_times_normal_force():
     r = reference(contact, nodes, v)
     np.testing.assert_allclose(f, r["force"], atol=1e-12 * np.abs(f).max())
     assert r["friction_power"] == pytest.approx(contact.friction_power, rel=1e-12)
+
+
+def _sliding_blocks(mu, g_over_h=0.1):
+    """Block B (a cube of 4^3 cells) pressed g into block A (3^3 cells), offset by half a cell:
+    A's top nodes lie behind B's bottom and B's bottom nodes behind A's top."""
+    n, h = 3, 1e-4
+    a = cube_body(n, h)
+    b = cube_body(n + 1, h, origin=(-0.5 * h, -0.5 * h, n * h - g_over_h * h))
+    nodes, tets, tris, node_body, tri_body = assemble([a, b])
+    contact, _, _ = make_contact(nodes, tets, tris, node_body, tri_body, friction=mu)
+    return contact, nodes, node_body, g_over_h * h
+
+
+def test_stick_spring_holds_below_mu_times_normal_force_then_slips_at_it():
+    """The spring law, B slid along x over A in steps of delta: each contact's stick force is
+    k_t times the slide D while k_t D < mu k g (the blocks stick, elastically), then mu k g
+    (Coulomb); the slip dissipates mu N (D - mu g) (the slide past the stick's elastic part,
+    k_t = k) and the stored stick energy is what the stick springs hold. The kernel equals the
+    plain NumPy reference, history and all."""
+    mu, delta, dt = 0.4, 1e-7, 1e-9
+    contact, x0, node_body, g = _sliding_blocks(mu)
+    assert contact.stick_ratio == 1.0
+    upper = node_body == 1
+    v = np.zeros_like(x0)
+    v[upper, 0] = delta / dt
+    stick = {}
+    x = x0.copy()
+    numba_forces(contact, x, np.zeros_like(x), dt)
+    for step in range(1, 61):
+        x[upper, 0] += delta
+        f, e = numba_forces(contact, x, v, dt)
+        r = reference(contact, x, v, dt=dt, stick=stick)
+        stick = r["stick"]
+        np.testing.assert_allclose(f, r["force"], rtol=0, atol=1e-9 * np.abs(f).max())
+        assert e == pytest.approx(r["energy"], rel=1e-9)
+        slide = step * delta
+        on_a = f[~upper].sum(axis=0)
+        normal = -on_a[2]
+        k_sum = sum(c[3] for c in contact.contacts())
+        assert normal == pytest.approx(k_sum * g, rel=1e-9)
+        if slide < mu * g * (1 - 1e-9):      # sticks: the springs' elastic force
+            assert on_a[0] == pytest.approx(k_sum * slide, rel=1e-6)
+            assert contact.friction_work == 0.0
+        else:                                 # slips at mu N
+            assert on_a[0] == pytest.approx(mu * normal, rel=1e-9)
+    assert contact.friction_work == pytest.approx(mu * normal * (60 * delta - mu * g), rel=1e-6)
+    stored = sum(0.5 * np.dot(s_, s_) / k for (node, _), s_ in stick.items()
+                 for k in [dict((c[0], c[3]) for c in contact.contacts())[node]])
+    assert e - contact.energy == 0.0 and stored > 0
+    assert stored == pytest.approx(0.5 * (mu * g) ** 2 * k_sum, rel=1e-6)
+
+
+def test_stick_springs_survive_a_contact_build_and_a_checkpoint():
+    """The stick forces are the contact's history: a build in the middle of it, or a checkpoint
+    round trip, changes no force (bit for bit)."""
+    nodes, tets, tris, node_body, tri_body = random_cluster(4)
+    rng = np.random.default_rng(2)
+    v = rng.normal(size=nodes.shape) * 0.05
+    terms = [make_contact(nodes, tets, tris, node_body, tri_body, friction=0.3)[0]
+             for _ in range(2)]
+    x = nodes.copy()
+    for step in range(6):
+        forces = [numba_forces(term, x, v, 1e-9)[0] for term in terms]
+        np.testing.assert_array_equal(forces[0], forces[1])
+        x = x + v * 1e-9
+        if step == 2:
+            terms[1].rebuild(x)
+    assert len(terms[0].stick_forces()[0]) > 10
+    saved = terms[0].state_arrays()
+    fresh = make_contact(nodes, tets, tris, node_body, tri_body, friction=0.3)[0]
+    fresh.restore_state(saved)
+    np.testing.assert_array_equal(numba_forces(fresh, x, v, 1e-9)[0],
+                                  numba_forces(terms[0], x, v, 1e-9)[0])
 
 
 def test_from_mesh_with_the_config_defaults():
@@ -456,6 +530,13 @@ def test_bad_contact_config_is_one_line():
     from porous_eos.errors import ConfigError
     with pytest.raises(ConfigError, match=r"^contact\.friction: -0\.5 must be a number >= 0"):
         load_config(overrides={"contact": {"friction": -0.5}})
+    with pytest.raises(ConfigError, match=r"^contact\.friction_law: 'sticky' is not allowed; "
+                                          r"allowed: spring, velocity$"):
+        load_config(overrides={"contact": {"friction_law": "sticky"}})
+    # a stick spring stiffer than the penalty would shorten the stable step
+    with pytest.raises(ConfigError, match=r"^contact\.friction_stiffness: 1\.5 must be a number "
+                                          r"> 0 and <= 1$"):
+        load_config(overrides={"contact": {"friction_stiffness": 1.5}})
 
 
 def test_from_mesh_orients_an_inward_surface_outward():
@@ -474,11 +555,13 @@ def test_from_mesh_orients_an_inward_surface_outward():
 
 def test_checkpoint_state_round_trip_gives_the_same_forces():
     nodes, tets, tris, node_body, tri_body = random_cluster(4)
-    contact, _, _ = make_contact(nodes, tets, tris, node_body, tri_body, friction=0.3)
+    contact, _, _ = make_contact(nodes, tets, tris, node_body, tri_body, friction=0.3,
+                                 friction_law="velocity")
     v = np.random.default_rng(1).normal(size=nodes.shape)
     f1, _ = numba_forces(contact, nodes, v, dt=1e-9)
     saved = contact.state_arrays()
-    fresh, _, _ = make_contact(nodes, tets, tris, node_body, tri_body, friction=0.3)
+    fresh, _, _ = make_contact(nodes, tets, tris, node_body, tri_body, friction=0.3,
+                                 friction_law="velocity")
     fresh.restore_state(saved)
     assert fresh.friction_work == contact.friction_work > 0
     f2, _ = numba_forces(fresh, nodes, v, dt=1e-9)

@@ -244,7 +244,8 @@ def test_coherence_skip_gives_exactly_the_forces_of_evaluating_every_record():
 
 
 @pytest.mark.slow
-def test_friction_block_slides_on_a_block_then_sticks():
+@pytest.mark.parametrize("law", ["spring", "velocity"])
+def test_friction_block_slides_on_a_block_then_sticks(law):
     """A small elastic block B pressed on a larger block A between the frictionless z walls
     (normal force N), then set sliding along x at v0: Coulomb's law decelerates the relative
     velocity at mu N (1/mA + 1/mB) until it stops at t* = v0 / that; then the blocks stick (move
@@ -260,7 +261,7 @@ def test_friction_block_slides_on_a_block_then_sticks():
     overlap = 2e-9                                     # m: B starts pressed into A
     xb = b.nodes + [0.25e-3, 0.25e-3, 0.5e-3 - overlap]
     mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
-    contact = make_contact(mesh, friction=mu, friction_velocity=1e-4)
+    contact = make_contact(mesh, friction=mu, friction_law=law, friction_velocity=1e-4)
     recorder = Recorder(contact, mesh.node_body)
     fem = replace(load_config().fem, output_steps=20)
     walls = dict(wall_lo=[-1.0, -1.0, 0.0], wall_hi=[1.0, 1.0, 0.75e-3 - overlap])
@@ -311,3 +312,110 @@ def test_friction_block_slides_on_a_block_then_sticks():
     dissipated = (slide.energies()["contact"] - contact_work0) - (contact.energy - penalty0)
     assert dissipated == pytest.approx(0.5 * m_red * v0 ** 2, rel=0.02)
     assert slide.energies()["balance_error"] < 0.01
+    if law == "spring":   # its own booking is the slips' return to the cap: exact
+        assert contact.friction_work == pytest.approx(dissipated, rel=0.01)
+
+
+class ShearPair:
+    """Equal and opposite tangential forces (N, along x) on the two bodies, spread by mass,
+    ramped up smoothly over ``ramp`` (s) and then held: the pair shears the contact between
+    them without moving their common centre of mass."""
+    name = "shear"
+
+    def __init__(self, mass, upper, force, ramp):
+        self.share = np.where(upper, mass / mass[upper].sum(), -mass / mass[~upper].sum())
+        self.force, self.ramp = force, ramp
+
+    def add_forces(self, x, v, f, dt, time):
+        scale = 0.5 - 0.5 * np.cos(np.pi * min(time / self.ramp, 1.0))
+        f[:, 0] += self.force * scale * self.share
+
+
+@pytest.mark.slow
+def test_stick_spring_holds_a_pull_below_mu_n_where_the_velocity_law_creeps():
+    """Block B pressed on block A (as above), then pulled one way and A the other with half
+    of mu N: Coulomb's law holds the blocks together. The spring law does: after the pull's
+    ramp (2 us) their relative displacement stays where the stick springs and the blocks'
+    shear put it, within 5 % of it over the next 6 us (measured: 1 %, the ringing of the ramp
+    dying out). The velocity-regularized law cannot: it needs a sliding velocity for any
+    force (0.577 v_eps at each contact for half of mu N) and creeps more than ten times that
+    displacement over the same time (measured: 40 times; the blocks also turn a little)."""
+    from porous_eos.meshing.box import box_tet_mesh
+
+    mu, v_eps = 0.3, 1e-4
+    a = box_tet_mesh((5, 5, 2), (1e-3, 1e-3, 0.5e-3))
+    b = box_tet_mesh((2, 2, 1), (0.5e-3, 0.5e-3, 0.25e-3))
+    overlap = 2e-9
+    # off A's grid (no node of one block on an edge of the other, whose penalty force would
+    # resist the pull by geometry alone), the centres level in y (the pull has no torque
+    # about z, which nothing but friction would resist)
+    xb = b.nodes + [0.28e-3, 0.25e-3, 0.5e-3 - overlap]
+    mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
+    upper = mesh.node_body == 1
+    walls = dict(wall_lo=[-1.0, -1.0, 0.0], wall_hi=[1.0, 1.0, 0.75e-3 - overlap])
+    fixed = wl.WallProgramme.triaxial(0.0, active=(False,) * 4 + (True, True))
+    fem = replace(load_config().fem, output_steps=20)
+    mass = QUARTZ.density * mesh.nodal_volume
+    creep = {}
+    for law in ("spring", "velocity"):
+        contact = make_contact(mesh, friction=mu, friction_law=law, friction_velocity=v_eps)
+        recorder = Recorder(contact, mesh.node_body)
+        settle = FemSolver(mesh, QUARTZ, fixed, fem,
+                           force_terms=[recorder, MassDamping(mass, 2e7)], **walls)
+        settle.run(StopWhen(end_time=3e-6))
+        normal = abs(np.mean([f for _, f in recorder.rows[-20:]]))
+        state = settle.state
+        state.v[:] = 0.0
+        state.time = 0.0
+        pull = ShearPair(mass, upper, 0.5 * mu * normal, ramp=2e-6)
+        held = FemSolver(mesh, QUARTZ, fixed, fem, force_terms=[recorder, pull], state=state,
+                         **walls)
+
+        def relative_x():
+            x = held.state.x[:, 0] * held.mass
+            return x[upper].sum() / held.mass[upper].sum() - x[~upper].sum() / held.mass[
+                ~upper].sum()
+
+        start = relative_x()
+        held.run(StopWhen(end_time=3e-6))
+        first = relative_x()
+        held.run(StopWhen(end_time=9e-6))
+        creep[law] = (first - start, relative_x() - first)
+    held_at, drift = creep["spring"]
+    assert held_at > 0 and abs(drift) < 0.05 * held_at
+    assert creep["velocity"][1] > 10 * held_at
+
+
+def test_a_checkpoint_keeps_the_stick_springs_bit_for_bit():
+    """Two blocks pressed and sheared (spring law): a run resumed from a checkpoint with a
+    fresh contact term, which gets the stick forces from the checkpoint, continues exactly as
+    the uninterrupted run."""
+    from porous_eos.fem.state import FemState
+    from porous_eos.meshing.box import box_tet_mesh
+
+    a = box_tet_mesh((5, 5, 2), (1e-3, 1e-3, 0.5e-3))
+    b = box_tet_mesh((2, 2, 1), (0.5e-3, 0.5e-3, 0.25e-3))
+    xb = b.nodes + [0.28e-3, 0.25e-3, 0.5e-3 - 2e-9]
+    mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
+    upper = mesh.node_body == 1
+    walls = dict(wall_lo=[-1.0, -1.0, 0.0], wall_hi=[1.0, 1.0, 0.75e-3 - 2e-9])
+    fixed = wl.WallProgramme.triaxial(0.0, active=(False,) * 4 + (True, True))
+    fem = replace(load_config().fem, output_steps=20)
+    mass = QUARTZ.density * mesh.nodal_volume
+
+    def solver(state=None):
+        s = FemSolver(mesh, QUARTZ, fixed, fem, state=state, **walls)
+        s.add_force_term(make_contact(mesh, friction=0.3))
+        s.add_force_term(ShearPair(mass, upper, 0.01, ramp=1e-6))
+        return s
+
+    run = solver()
+    run.run(StopWhen(steps=150))
+    saved = run.checkpoint()
+    assert len(saved["terms/contact/stick_keys"]) > 5
+    run.run(StopWhen(steps=150))
+    resumed = solver(FemState.from_arrays(saved))
+    resumed.run(StopWhen(steps=150))
+    for name, value in run.state.to_arrays().items():
+        if not name.startswith("terms/"):
+            np.testing.assert_array_equal(value, resumed.state.to_arrays()[name], err_msg=name)

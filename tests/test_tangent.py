@@ -64,36 +64,49 @@ def test_a_floating_body_moves_no_reaction():
     np.testing.assert_allclose(with_rattler, alone, rtol=1e-6)
 
 
-def test_the_springs_are_the_derivative_of_the_contact_forces():
+@pytest.mark.parametrize("friction", [0.0, 0.5])
+def test_the_springs_are_the_derivative_of_the_contact_forces(friction):
     """Block B pressed 2 nm into block A, its nodes off A's grid (each node lies behind a face of
     the other block, none on an edge or at a vertex, where a random move would change the
     nearest feature): the springs' stiffness times a small random move is the change of the
     contact forces (central differences), to the turning of the normals, a relative
-    gap / h ~ 1e-5."""
+    gap / h ~ 1e-5. With friction's spring law the move is one step's (v = move / dt from a
+    state at rest): the stick springs resist its tangential part, far below the Coulomb cap."""
     a = box_tet_mesh((4, 4, 2), (1e-3, 1e-3, 0.5e-3))
     b = box_tet_mesh((2, 2, 1), (0.5e-3, 0.5e-3, 0.25e-3))
     xb = b.nodes + [0.28e-3, 0.31e-3, 0.5e-3 - 2e-9]
     mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
-    contact = make_contact(mesh)
+    contact = make_contact(mesh, friction=friction)
     x = mesh.nodes.copy()
     v = np.zeros_like(x)
-    nodes, weights, k = contact.springs(x, v)
+    nodes, weights, k, k_tangential = contact.springs(x, v)
     assert len(k) > 0
+    np.testing.assert_array_equal(k_tangential, k if friction else 0.0)
     n = 3 * len(x)
-    rows, cols, values = spring_stiffness(x, nodes, weights, k)
+    rows, cols, values = spring_stiffness(x, nodes, weights, k, k_tangential)
     stiffness = sp.coo_matrix((values, (rows, cols)), shape=(n, n)).tocsr()
     move = np.random.default_rng(0).standard_normal(x.shape) * 1e-13
+    dt = 1e-9
 
     def forces(at):
+        term = make_contact(mesh, friction=friction)
+        term.add_forces(x, v, np.zeros_like(x), dt)           # at rest: no stick force yet
         f = np.zeros_like(at)
-        make_contact(mesh).add_forces(at, v, f)
+        term.add_forces(at, (at - x) / dt, f, dt)
         return f
 
     change = (forces(x + move) - forces(x - move)).ravel() / 2.0
     predicted = -(stiffness @ move.ravel())
     assert np.linalg.norm(change - predicted) < 1e-3 * np.linalg.norm(predicted)
+    if friction:   # the stick springs carry a real part of it
+        frictionless = spring_stiffness(x, nodes, weights, k)
+        without = -(sp.coo_matrix((frictionless[2], frictionless[:2]), shape=(n, n)).tocsr()
+                    @ move.ravel())
+        assert np.linalg.norm(change - without) > 0.3 * np.linalg.norm(predicted)
     # the term itself is left as it was: its next forces are those of a fresh term
     f_after = np.zeros_like(x)
     contact.add_forces(x, v, f_after)
-    np.testing.assert_array_equal(f_after, forces(x))
+    f_fresh = np.zeros_like(x)
+    make_contact(mesh, friction=friction).add_forces(x, v, f_fresh)
+    np.testing.assert_array_equal(f_after, f_fresh)
 

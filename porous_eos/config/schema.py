@@ -154,9 +154,17 @@ class ContactConfig:
         "-", min=0.0, min_exclusive=True, max=2.0)
     friction: float = spec("Coulomb friction coefficient (static = dynamic); 0 = frictionless",
                            "-", min=0.0, max=2.0)
+    friction_law: str = spec(
+        "spring: Coulomb friction with an elastic stick spring of friction_stiffness times the "
+        "normal penalty on the relative tangential move, capped at mu F_n (it sticks at rest); "
+        "velocity: regularised Coulomb F_t = -mu F_n v_t / sqrt(|v_t|^2 + v_eps^2) (no force "
+        "at rest)", choices=("spring", "velocity"))
+    friction_stiffness: float = spec(
+        "spring law: the stick spring's stiffness over the normal penalty's (at most 1, which "
+        "keeps the penalty's stable step)", "-", min=0.0, min_exclusive=True, max=1.0)
     friction_velocity: float = spec(
-        "regularisation of Coulomb friction: F_t = -mu F_n v_t / sqrt(|v_t|^2 + v_eps^2)", "m/s",
-        min=0.0, min_exclusive=True)
+        "velocity law: regularisation v_eps of F_t = -mu F_n v_t / sqrt(|v_t|^2 + v_eps^2)",
+        "m/s", min=0.0, min_exclusive=True)
     penetration_limit: float = spec(
         "deepest penetration that still counts as contact, times the surface element size h "
         "(a node deeper than this is released, as LS-DYNA does)", "-", min=0.0,

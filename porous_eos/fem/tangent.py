@@ -111,8 +111,8 @@ def wall_tangent(solver, strains=None) -> WallTangent:
     springs = 0
     for term in solver.force_terms:
         if hasattr(term, "springs"):
-            nodes, weights, k = term.springs(x, s.v)
-            add(*spring_stiffness(x, nodes, weights, k))
+            nodes, weights, k, k_tangential = term.springs(x, s.v)
+            add(*spring_stiffness(x, nodes, weights, k, k_tangential))
             springs += len(k)
 
     held = np.zeros(n, dtype=bool)

@@ -54,7 +54,8 @@ def _flat(tree, prefix="") -> dict:
 
 #: keys added since files were first written, with the value that is what a file written before
 #: the key existed did (a config that lacks one of these reads as that value)
-BEFORE_THE_KEY = {"fit.sound_speed_source": "stairs"}
+BEFORE_THE_KEY = {"fit.sound_speed_source": "stairs", "contact.friction_law": "velocity",
+                  "contact.friction_stiffness": 1.0}
 
 
 def config_difference(file_config: str, study_config: str) -> list[tuple[str, object, object]]:

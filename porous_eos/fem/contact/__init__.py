@@ -34,11 +34,24 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   the solid's proven stable step) the squares add, and dt = s dt_solid is stable for
   s <= :func:`time_step_factor` (beta) = 1/sqrt(1 + beta^2/4): 0.819 for beta = 1.4 (the
   config refuses a larger ``fem.time_step_safety``).
-* **Friction** (optional, ``contact.friction`` = mu): regularised Coulomb,
-  F_t = -mu k g v_t / sqrt(|v_t|^2 + v_eps^2) with v_t the tangential velocity (m/s) of p
-  relative to the face point; its dissipated power is integrated into
-  :attr:`GrainContact.friction_work`. Applied at the node and at the face point, g apart: it
-  leaves a couple g F_t (g << h), as in every node-to-segment scheme.
+* **Friction** (optional, ``contact.friction`` = mu), applied at the node and at the face
+  point, g apart (a couple g F_t, g << h, as in every node-to-segment scheme); the energy it
+  dissipates is integrated into :attr:`GrainContact.friction_work`.
+  - The spring law (``contact.friction_law: spring``, the default): Coulomb's law with an
+    elastic stick. Each record keeps a stick force s on its node while it stays in contact.
+    Each step s is turned into the plane normal to q - p (its length kept), loaded by
+    -k_t v_t dt (k_t = ``contact.friction_stiffness`` k, v_t dt the relative tangential move
+    of p and the face point over the last step) and, where longer than mu k g, scaled back to
+    it (a slip, dissipating mu k g (|trial| - mu k g) / k_t). It holds a pull below mu F_n
+    at rest. The stick forces are the contact's history: a build carries them to its new
+    records by (node, other body), a checkpoint keeps them. With k_t <= k a spring's
+    stiffness stays k in every direction, so the stable step is the frictionless one. The
+    move is the solver's v dt (x_n - x_(n-1) in its central differences); a kinetic-damping
+    reset (fem/relaxation.py), which zeroes v after a step, drops that one step's move.
+  - The velocity law (``friction_law: velocity``): regularised Coulomb,
+    F_t = -mu k g v_t / sqrt(|v_t|^2 + v_eps^2), v_t the tangential velocity (m/s) of p
+    relative to the face point. It has no force at rest, so a state under a tangential load
+    creeps at ~v_eps.
 * **Statistics.** Contacting nodes: distinct surface nodes in contact with at least one body.
   Body pairs: distinct unordered (A, B) with a contact in either pass. Contact area (m^2): the
   sum over contacting nodes of their tributary area (a third of each adjacent surface triangle),

@@ -45,6 +45,11 @@ class GrainContact:
         self.max_omega_dt = float(config.max_omega_dt)
         self.friction = float(config.friction)
         self.friction_velocity = float(config.friction_velocity)
+        #: k_t / k of the stick springs; 0 where there are none (frictionless, or the
+        #: velocity-regularized law)
+        self.stick_ratio = float(config.friction_stiffness) \
+            if self.friction > 0.0 and config.friction_law == "spring" else 0.0
+        self._stick_restored = None       # a checkpoint's stick forces, for the next build
         self.set_solid_time_step(dt_solid)
         self.rebuilds = 0
         self.records = 0
@@ -85,8 +90,12 @@ class GrainContact:
         """Build the grid and the candidate lists at positions x."""
         x = np.ascontiguousarray(x, dtype=np.float64)
         s = self.surface
+        carried = self._stick_restored if self._x_build is None else self.stick_forces()
+        self._stick_restored = None
         self.cand = build_candidates(x, s, self.reach + self.margin)
         self.rec = new_records(len(self.cand.run_snode))
+        if carried is not None and len(carried[0]):
+            self._place_stick_forces(*carried)
         self.snode_area = tributary_areas(x, s.tris, s.snode_index)
         self._x_build = x[s.snodes]
         self._x_last = self._x_build.copy()
@@ -94,6 +103,32 @@ class GrainContact:
         self.tri_moved = np.zeros(len(s.tris))
         self.travel = 0.0
         self.rebuilds += 1
+
+    def _run_keys(self) -> np.ndarray:
+        """Each record's (surface node, other body) as one int64, increasing with the record:
+        a build orders its runs by surface node, then body."""
+        s, cand = self.surface, self.cand
+        other = s.tri_body[cand.tri[cand.run_start[:-1]]]
+        return cand.run_snode * (int(s.tri_body.max()) + 1) + other
+
+    def stick_forces(self):
+        """The spring law's live stick forces: (keys (m,) int64 of (surface node, other body),
+        forces (m, 3) N on the node). They are the contact's history: a build carries them to
+        its new records, a checkpoint keeps them."""
+        if self._x_build is None:
+            return np.zeros(0, np.int64), np.zeros((0, 3))
+        live = np.flatnonzero(np.any(self.rec.stick != 0.0, axis=1))
+        return self._run_keys()[live], self.rec.stick[live].copy()
+
+    def _place_stick_forces(self, keys, forces):
+        new_keys = self._run_keys()
+        at = np.minimum(np.searchsorted(new_keys, keys), len(new_keys) - 1)
+        found = new_keys[at] == keys
+        # a record in contact is within reach: every new build lists its pair
+        if not np.all(found):
+            raise RuntimeError(f"{int(np.sum(~found))} stick springs lost their record at a "
+                               "contact build (a pair in contact missing from the candidates)")
+        self.rec.stick[at] = forces
 
     # ---- per step ---------------------------------------------------------------------------
     #: key of this term's state in the solver's checkpoint (FemState.terms)
@@ -120,8 +155,9 @@ class GrainContact:
             self.rec.clear_until.fill(-np.inf)
         narrow_phase(x, v, self.surface, self.cand, self.rec, self.snode_moved, self.tri_moved,
                      self._cap_coeff, self.reach ** 2, self.friction, self.friction_velocity,
-                     self.travel)
-        energy, power, self.records = scatter_forces(force, self.surface, self.cand, self.rec)
+                     self.travel, self.stick_ratio, dt)
+        energy, power, self.records = scatter_forces(force, self.surface, self.cand, self.rec,
+                                                     self.stick_ratio)
         self.energy = energy
         self.friction_power = power
         self.friction_work += power * dt
@@ -130,8 +166,10 @@ class GrainContact:
     def springs(self, x, v):
         """The springs active at positions x, velocities v, found as :meth:`add_forces` finds
         them but into fresh records, so that the term and its checkpointed state are left as
-        they were: (nodes (n, 4) = the node and its face's three, weights (n, 3), k (n,) N/m).
-        The static tangent's contact part (contact/stiffness.py)."""
+        they were: (nodes (n, 4) = the node and its face's three, weights (n, 3), k (n,) N/m,
+        k_t (n,) N/m the stick springs', 0 without them). The static tangent's contact part
+        (contact/stiffness.py): every spring in contact sticks there, as at the start of an
+        unloading, where the tangential forces reverse."""
         x = np.ascontiguousarray(x, dtype=np.float64)
         v = np.ascontiguousarray(v, dtype=np.float64)
         term = self
@@ -140,6 +178,7 @@ class GrainContact:
                 > (0.5 * self.margin) ** 2:
             # its candidate lists may miss a pair now: a copy, built here
             term = copy.deepcopy(self)
+            term._x_build = term._stick_restored = None   # no history: only where springs are
             term.rebuild(x)
         rec = new_records(len(term.cand.run_snode))
         # infinite moves: no candidate pruned, every record evaluated
@@ -149,18 +188,26 @@ class GrainContact:
         active = np.flatnonzero(rec.active)
         s = term.surface
         nodes = np.column_stack([s.snodes[term.cand.run_snode[active]], s.tris[rec.tri[active]]])
-        return nodes.astype(np.int64), rec.w[active].copy(), rec.k[active].copy()
+        k = rec.k[active].copy()
+        return nodes.astype(np.int64), rec.w[active].copy(), k, self.stick_ratio * k
 
     def state_arrays(self) -> dict:
-        """What a checkpoint must keep: the forces depend on x alone (the candidate lists hold
-        every pair within reach whatever the build positions), so only the counters."""
+        """What a checkpoint must keep: the counters, and the stick forces of the spring law.
+        The rest of the forces depends on x alone (the candidate lists hold every pair within
+        reach whatever the build positions)."""
+        keys, forces = self.stick_forces()
         return {"friction_work": np.array([self.friction_work]),
-                "rebuilds": np.array([self.rebuilds], dtype=np.int64)}
+                "rebuilds": np.array([self.rebuilds], dtype=np.int64),
+                "stick_keys": keys, "stick_forces": forces}
 
     def restore_state(self, arrays: dict):
         self.friction_work = float(np.asarray(arrays["friction_work"])[0])
         self.rebuilds = int(np.asarray(arrays["rebuilds"])[0])
         self._x_build = None  # rebuilt at the next step
+        if "stick_keys" in arrays:          # absent from checkpoints of before the spring law
+            self._stick_restored = (np.asarray(arrays["stick_keys"], dtype=np.int64),
+                                    np.asarray(arrays["stick_forces"],
+                                               dtype=np.float64).reshape(-1, 3))
 
     def stats(self) -> ContactStats:
         s = self.surface

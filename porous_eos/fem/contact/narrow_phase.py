@@ -29,8 +29,9 @@ class Records(NamedTuple):
     f: np.ndarray            # (n_runs, 3) N, force on the node
     k: np.ndarray            # (n_runs,) N/m, spring stiffness
     energy: np.ndarray       # (n_runs,) J, 1/2 k g^2
-    power: np.ndarray        # (n_runs,) W, friction power
+    power: np.ndarray        # (n_runs,) W, friction power (dissipated)
     clear_until: np.ndarray  # (n_runs,) m, travel up to which the record stays clear
+    stick: np.ndarray        # (n_runs, 3) N, the stick spring's force on the node (spring law)
 
 
 def new_records(n_runs: int) -> Records:
@@ -40,7 +41,7 @@ def new_records(n_runs: int) -> Records:
                    cand=np.full(n_runs, -1, dtype=np.int64),
                    w=np.zeros((n_runs, 3)), f=np.zeros((n_runs, 3)), k=np.zeros(n_runs),
                    energy=np.zeros(n_runs), power=np.zeros(n_runs),
-                   clear_until=np.full(n_runs, -np.inf))
+                   clear_until=np.full(n_runs, -np.inf), stick=np.zeros((n_runs, 3)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -84,14 +85,40 @@ def _pseudo_normal_part(x, ia, ib, ic, wa, wb, wc):
     return nx * inv, ny * inv, nz * inv, weight
 
 
+@njit(cache=True, error_model="numpy")
+def _stick_force(sx, sy, sz, ux, uy, uz, dx, dy, dz, k_t, cap):
+    """The spring law's step (module :mod:`porous_eos.fem.contact`): the stick force s (N) on
+    the node, turned into the plane normal to u (its length kept: a rigid turn of the contact
+    does no work), loaded by the relative tangential move d (m) with k_t (N/m), and returned
+    to the Coulomb cap mu F_n = ``cap`` (N) when past it. Returns the new force and the energy
+    the slip dissipates (J): cap (|trial| - cap) / k_t."""
+    length2 = sx * sx + sy * sy + sz * sz
+    if length2 > 0.0:
+        sn = sx * ux + sy * uy + sz * uz
+        sx, sy, sz = sx - sn * ux, sy - sn * uy, sz - sn * uz
+        turned2 = sx * sx + sy * sy + sz * sz
+        if turned2 > 0.0:
+            scale = math.sqrt(length2 / turned2)
+            sx, sy, sz = sx * scale, sy * scale, sz * scale
+    sx, sy, sz = sx - k_t * dx, sy - k_t * dy, sz - k_t * dz
+    trial = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if trial <= cap:
+        return sx, sy, sz, 0.0
+    back = cap / trial
+    return sx * back, sy * back, sz * back, cap * (trial - cap) / k_t
+
+
 def narrow_phase(x, v, surface, cand, rec, moved, tri_moved, cap_coeff, reach2, friction,
-                 friction_velocity, travel):
+                 friction_velocity, travel, stick_ratio=0.0, dt=0.0):
     """Evaluate the contact records at positions x (m), velocities v (m/s): ``rec``
     (:class:`Records`) is updated in place. surface: :class:`~.setup.Surface`; cand:
     :class:`~.broad_phase.Candidates`; moved, tri_moved: each surface node's and each
     triangle's largest vertex displacement since the build (m); cap_coeff =
     beta^2 / (2 dt_solid^2) (0 = no stiffness cap); reach2 = reach^2 (m^2); travel: the summed
-    largest surface-node displacement S so far (m).
+    largest surface-node displacement S so far (m). Friction (``friction`` = mu > 0): with
+    ``stick_ratio`` > 0 the spring law (a stick spring of k_t = stick_ratio k on the relative
+    tangential move v dt since the last step, capped at mu k g), else the velocity-regularized
+    law (``friction_velocity``, m/s); module :mod:`porous_eos.fem.contact`.
 
     Plain Python around the kernel, which takes the arrays one by one: numba types a tuple
     argument element by element on every call (slower than the arrays' fast path), and
@@ -100,7 +127,8 @@ def narrow_phase(x, v, surface, cand, rec, moved, tri_moved, cap_coeff, reach2, 
                    cand.run_snode, cand.tri, surface.k_node, surface.node_inv_mass,
                    surface.body_inv_mass_max, cap_coeff, reach2, friction, friction_velocity,
                    rec.active, rec.tri, rec.cand, rec.w, rec.f, rec.k, rec.energy, rec.power,
-                   travel, rec.clear_until, cand.dist, moved, tri_moved, cand.d2)
+                   travel, rec.clear_until, cand.dist, moved, tri_moved, cand.d2, stick_ratio,
+                   dt, rec.stick)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -108,7 +136,7 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
                    node_inv_mass, body_inv_mass_max, cap_coeff, reach2, friction,
                    friction_velocity, run_active, run_tri, run_cand, run_w, run_f, run_k,
                    run_energy, run_power, travel, run_clear_until, cand_dist, moved, tri_moved,
-                   cand_d2):
+                   cand_d2, stick_ratio, dt, run_stick):
     """One contact record per run (surface node x other body): whether it is active, the face,
     the weights, the force on the node, the energy and the friction power. Parallel over runs,
     each run writing only its own record: race-free. The arrays of :func:`narrow_phase`, one by
@@ -121,7 +149,8 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
     node's and each triangle's largest vertex displacement since the build (m); run_cand: on
     entry the candidate (index into cand_tri) nearest at the record's last evaluation (-1:
     none), on exit the nearest now, and run_tri its face; cand_d2: scratch, one per
-    candidate."""
+    candidate. stick_ratio, dt, run_stick: the spring law's k_t / k, the step (s) the
+    velocities move over, and each record's stick force on the node (N; in and out)."""
     tie_hi = 1.0 + TIE_TOLERANCE
     # a skipped face must be provably farther than the ties: a margin over round-off
     prune_hi = 1.0 + 1e3 * TIE_TOLERANCE
@@ -202,6 +231,9 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
         run_energy[r] = 0.0
         run_power[r] = 0.0
         run_clear_until[r] = -np.inf
+        # a spring's stick force lives while its record stays in contact
+        sx, sy, sz = run_stick[r, 0], run_stick[r, 1], run_stick[r, 2]
+        run_stick[r, 0] = run_stick[r, 1] = run_stick[r, 2] = 0.0
         if best_t < 0:
             continue
         t = best_t
@@ -228,12 +260,21 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
             vz = v[node, 2] - (bwa * v[ia, 2] + bwb * v[ib, 2] + bwc * v[ic, 2])
             vn = vx * ux + vy * uy + vz * uz
             tx, ty, tz = vx - vn * ux, vy - vn * uy, vz - vn * uz
-            scale = -friction * k * gap / math.sqrt(tx * tx + ty * ty + tz * tz
-                                                    + friction_velocity * friction_velocity)
-            fx += scale * tx
-            fy += scale * ty
-            fz += scale * tz
-            run_power[r] = -scale * (tx * tx + ty * ty + tz * tz)
+            if stick_ratio > 0.0:
+                fsx, fsy, fsz, lost = _stick_force(sx, sy, sz, ux, uy, uz, tx * dt, ty * dt,
+                                                   tz * dt, stick_ratio * k, friction * k * gap)
+                fx += fsx
+                fy += fsy
+                fz += fsz
+                run_stick[r, 0], run_stick[r, 1], run_stick[r, 2] = fsx, fsy, fsz
+                run_power[r] = lost / dt if dt > 0.0 else 0.0
+            else:
+                scale = -friction * k * gap / math.sqrt(tx * tx + ty * ty + tz * tz
+                                                        + friction_velocity * friction_velocity)
+                fx += scale * tx
+                fy += scale * ty
+                fz += scale * tz
+                run_power[r] = -scale * (tx * tx + ty * ty + tz * tz)
         run_active[r] = 1
         run_tri[r] = t
         run_k[r] = k
@@ -241,16 +282,18 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
         run_f[r, 0], run_f[r, 1], run_f[r, 2] = fx, fy, fz
 
 
-def scatter_forces(force, surface, cand, rec):
+def scatter_forces(force, surface, cand, rec, stick_ratio=0.0):
     """Add the active records into force (N, in place): (energy J, friction power W, number of
-    active records). Python around the kernel, as :func:`narrow_phase`."""
+    active records). The energy is the penalty's 1/2 k g^2 and the stick springs'
+    |s|^2 / (2 k_t), k_t = stick_ratio k. Python around the kernel, as :func:`narrow_phase`."""
     return _scatter_forces(force, surface.tris, surface.snodes, cand.run_snode, rec.active,
-                           rec.tri, rec.w, rec.f, rec.energy, rec.power)
+                           rec.tri, rec.w, rec.f, rec.energy, rec.power, rec.k, rec.stick,
+                           stick_ratio)
 
 
 @njit(cache=True, error_model="numpy")
 def _scatter_forces(force, tris, snodes, run_snode, run_active, run_tri, run_w, run_f,
-                    run_energy, run_power):
+                    run_energy, run_power, run_k, run_stick, stick_ratio):
     """Add the active records into force (serial: face nodes are shared between runs; the
     active records are few; in record order, so the sums do not depend on the threads or the
     last build). Returns (energy, friction power, number of active records)."""
@@ -269,6 +312,9 @@ def _scatter_forces(force, tris, snodes, run_snode, run_active, run_tri, run_w, 
             force[tris[t, 1], d] -= run_w[r, 1] * f
             force[tris[t, 2], d] -= run_w[r, 2] * f
         energy += run_energy[r]
+        if stick_ratio > 0.0:
+            energy += 0.5 * (run_stick[r, 0] ** 2 + run_stick[r, 1] ** 2
+                             + run_stick[r, 2] ** 2) / (stick_ratio * run_k[r])
         power += run_power[r]
         n_active += 1
     return energy, power, n_active

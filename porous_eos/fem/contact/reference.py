@@ -20,7 +20,13 @@ kernels against it on random configurations. The rules it implements are the con
   derivative of g does not involve dq/dp).
 * Optional regularised Coulomb friction: with the relative velocity v_r = v_p - sum w_i v_i and
   its tangential part v_t, F_t = -mu k g v_t / sqrt(|v_t|^2 + v_eps^2), applied like the normal
-  force; the dissipated power -F_t . v_t >= 0.
+  force; the dissipated power -F_t . v_t >= 0 (the velocity law).
+* Or Coulomb friction with a stick spring (the spring law, stick_ratio > 0): each node-body
+  contact keeps a stick force s on p (zero when the contact starts, dropped when it ends).
+  Each step s is turned into the plane normal to n = (q - p)/g with its length kept, loaded
+  by -k_t v_t dt (k_t = stick_ratio k, v_t dt the relative tangential move since the last
+  step), and scaled back to mu k g where longer (a slip, which dissipates
+  mu k g (|trial| - mu k g) / k_t); applied like the normal force, stored energy |s|^2 / 2 k_t.
 """
 
 from __future__ import annotations
@@ -84,7 +90,8 @@ def closest_point_on_triangle(p, a, b, c):
 
 
 def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_mass, dt_solid,
-                   max_omega_dt, reach, friction=0.0, friction_velocity=1e-3):
+                   max_omega_dt, reach, friction=0.0, friction_velocity=1e-3, stick_ratio=0.0,
+                   dt=0.0, stick=None):
     """Brute-force penalty contact forces at positions x (n, 3) and velocities v (n, 3).
 
     tris (n_tris, 3) surface triangles (outward normal by the right-hand rule), tri_body
@@ -92,9 +99,15 @@ def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_ma
     node_inv_mass (n,) 1/kg, dt_solid the solid's stable step (None = no stiffness cap),
     reach the largest penetration counted (m).
 
-    Returns dict: force (n, 3) N, energy J, friction_power W, and contacts, a list of
-    (surface node, triangle, gap, k) sorted by (node, body).
+    Friction mu = ``friction``: the spring law where ``stick_ratio`` > 0 (``stick``: the
+    stick forces of the step before, {(node, other body): (3,) N}; ``dt`` the step, s), else the
+    velocity law.
+
+    Returns dict: force (n, 3) N, energy J, friction_power W, contacts, a list of
+    (surface node, triangle, gap, k) sorted by (node, body), and stick, the new stick forces.
     """
+    stick = {} if stick is None else stick
+    new_stick = {}
     x = np.asarray(x, dtype=np.float64)
     force = np.zeros_like(x)
     a, b, c = x[tris[:, 0]], x[tris[:, 1]], x[tris[:, 2]]
@@ -128,19 +141,35 @@ def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_ma
                                                        + body_inv_mass_max[int(other)])))
             f = k * (q[t] - p)
             energy += 0.5 * k * d2[t]
-            if friction > 0:
+            if friction > 0 and d2[t] > 0:
                 gap = np.sqrt(d2[t])
                 n_hat = (q[t] - p) / gap
                 v_rel = v[node] - w[t] @ v[tris[t]]
                 v_t = v_rel - np.dot(v_rel, n_hat) * n_hat
-                f_t = -friction * k * gap * v_t / np.sqrt(np.dot(v_t, v_t) + friction_velocity ** 2)
-                power -= float(np.dot(f_t, v_t))
+                if stick_ratio > 0:
+                    k_t, cap = stick_ratio * k, friction * k * gap
+                    s_old = np.asarray(stick.get((int(node), int(other)), np.zeros(3)), float)
+                    s_turned = s_old - np.dot(s_old, n_hat) * n_hat
+                    if np.linalg.norm(s_turned) > 0:
+                        s_turned *= np.linalg.norm(s_old) / np.linalg.norm(s_turned)
+                    trial = s_turned - k_t * v_t * dt
+                    f_t = trial * min(1.0, cap / np.linalg.norm(trial)) \
+                        if np.linalg.norm(trial) > 0 else trial
+                    if dt > 0:
+                        power += cap * max(0.0, np.linalg.norm(trial) - cap) / k_t / dt
+                    energy += 0.5 * np.dot(f_t, f_t) / k_t
+                    new_stick[(int(node), int(other))] = f_t
+                else:
+                    f_t = -friction * k * gap * v_t / np.sqrt(np.dot(v_t, v_t)
+                                                              + friction_velocity ** 2)
+                    power -= float(np.dot(f_t, v_t))
                 f = f + f_t
             force[node] += f
             for j in range(3):
                 force[tris[t, j]] -= w[t, j] * f
             contacts.append((int(node), int(t), float(np.sqrt(d2[t])), float(k)))
-    return dict(force=force, energy=energy, friction_power=power, contacts=contacts)
+    return dict(force=force, energy=energy, friction_power=power, contacts=contacts,
+                stick=new_stick)
 
 
 def _angle_weights(x, tris, w):

@@ -7,9 +7,10 @@ the face P = n n^T (n the unit normal, (q - p) / |q - p|; q slides in the plane)
 edge of tangent t P = I - t t^T (q slides along the edge), at a vertex P = I. So each spring
 adds k c_a c_b P to the node blocks (a, b) of (p, face nodes), c = (-1, w_1, w_2, w_3). The
 turning of n or t under a move (a force times a rotation, relative size gap / h) is left out
-with the elements' initial-stress part. Friction adds nothing: the regularized Coulomb
-force follows the sliding velocity, and a state at rest has no stick spring, so with
-``contact.friction`` > 0 the tangent is the frictionless one (a lower bound).
+with the elements' initial-stress part. Friction's stick springs (the spring law) resist the
+relative move across u = (q - p) / |q - p|: they add k_t (I - u u^T), k_t their stiffness, to
+every spring in contact (at the start of an unloading every contact sticks). The velocity law
+adds nothing: its force follows the sliding velocity, and a state at rest has none.
 """
 
 from __future__ import annotations
@@ -19,9 +20,11 @@ import numpy as np
 from ..element.stiffness import block_triplets
 
 
-def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: np.ndarray):
+def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: np.ndarray,
+                     k_tangential: np.ndarray | None = None):
     """COO triplets (N/m) of springs between node ``nodes[:, 0]`` and the face point of
-    ``nodes[:, 1:]`` (barycentric ``weights``, (n, 3)), stiffness ``k`` (n,) N/m."""
+    ``nodes[:, 1:]`` (barycentric ``weights``, (n, 3)), stiffness ``k`` (n,) N/m, and the
+    stick springs ``k_tangential`` (n,) N/m across them (None: none)."""
     p = x[nodes[:, 0]]
     corners = x[nodes[:, 1:]]
     q = np.einsum("ri,rij->rj", weights, corners)
@@ -45,7 +48,9 @@ def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: n
         t /= np.linalg.norm(t, axis=1, keepdims=True)
         projector[edge] = np.eye(3) - np.einsum("ri,rj->rij", t, t)
     projector[zeros == 2] = np.eye(3)
+    spring = k[:, None, None] * projector
+    if k_tangential is not None:
+        spring += k_tangential[:, None, None] * (np.eye(3) - np.einsum("ri,rj->rij", n, n))
     coef = np.column_stack([-np.ones(len(k)), weights])
-    blocks = (k[:, None, None] * np.einsum("ra,rb->rab", coef, coef))[:, :, :, None, None] \
-        * projector[:, None, None, :, :]
+    blocks = np.einsum("ra,rb->rab", coef, coef)[:, :, :, None, None] * spring[:, None, None]
     return block_triplets(nodes, blocks)

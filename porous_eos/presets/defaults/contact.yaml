@@ -7,6 +7,8 @@ contact:
   max_omega_dt: 1.4         # lets the stiffer springs act (at 0.8 the cap binds); needs
                             #   fem.time_step_safety <= 1/sqrt(1 + 1.4^2/4) = 0.819
   friction: 0.0             # frictionless by default
-  friction_velocity: 1.0e-3 # m/s, regularisation of the Coulomb law
+  friction_law: spring      # Coulomb with an elastic stick spring (holds at rest)
+  friction_stiffness: 1.0   # stick spring / normal penalty: as stiff as the penalty allows
+  friction_velocity: 1.0e-3 # m/s, regularisation of the velocity law
   penetration_limit: 0.5    # deepest penetration still in contact, times h
   search_margin: 0.3        # broad-phase margin, times h
