@@ -189,6 +189,14 @@ def branch_sound_speed(branch: Branch, fraction: float, min_points: int) -> Soun
                       creep)
 
 
+def kept_tangent_c(branch: Branch) -> float | None:
+    """The static tangent's c(ρmax) (m/s) the branch kept, or None: none computed (tangent
+    off, continuous method) or a solve that did not converge."""
+    if not branch.attrs.get("top_tangent_converged", True):
+        return None
+    return branch.attrs.get("top_tangent_sound_speed_m_s")
+
+
 def tangent_sound_speed(branch: Branch) -> SoundSpeed:
     """c(ρmax) from the RVE's static tangent at rest, as the branch kept it
     (fit.sound_speed_source 'tangent'). Its error is the order of what the tangent leaves out
@@ -353,9 +361,7 @@ def tangent_sound_speeds(branches, speeds) -> np.ndarray:
     """c(ρmax) of each fitted branch (``speeds``) from the RVE's static tangent at rest, as
     the branch kept it (m/s; NaN where it has none: tangent off, continuous method, a solve
     that did not converge)."""
-    by_rho_max = {b.rho_max: b.attrs.get("top_tangent_sound_speed_m_s")
-                  if b.attrs.get("top_tangent_converged", True) else None
-                  for b in branches.unloading}
+    by_rho_max = {b.rho_max: kept_tangent_c(b) for b in branches.unloading}
     return np.array([np.nan if by_rho_max.get(s.rho_max) is None else by_rho_max[s.rho_max]
                      for s in speeds], dtype=np.float64)
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Compare EOS files of one RVE built with different settings (e.g. the grain friction):
 the loading curves, the fraction of the loading pressure each ρmax keeps at rest, and c(ρmax)
-with its fit error. Writes compare.png and compare.json (every number with its unit) in OUT.
+with its fit error, beside the static tangent's c where the branch has one. Writes compare.png and compare.json (every number with its unit) in OUT.
 
     python validation/compare_builds.py mu0.h5 mu0.2.h5 mu0.5.h5 \\
         --labels "μ = 0,μ = 0.2,μ = 0.5" --out validation/results/friction
@@ -18,6 +18,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from porous_eos.errors import UserError  # noqa: E402
+from porous_eos.fit import kept_tangent_c  # noqa: E402
 from porous_eos.io import atomic_path  # noqa: E402
 from porous_eos.table import read_eos_file  # noqa: E402
 
@@ -37,7 +38,8 @@ def summary(path: Path) -> dict:
         rows.append({"rho_max": rho_max,
                      "loading_pressure": loading,
                      "settled_pressure": None if settled is None else float(settled),
-                     "kept_at_rest": None if settled is None else float(settled) / loading})
+                     "kept_at_rest": None if settled is None else float(settled) / loading,
+                     "c_tangent": kept_tangent_c(branch)})
     c = {float(r): (float(v), float(e)) for r, v, e in
          zip(t.sound_speed_rho_max, t.sound_speed_c, t.sound_speed_c_error)}
     for row in rows:
@@ -67,15 +69,25 @@ def write_figure(results, labels, out: Path) -> None:
         kept = [100 * b["kept_at_rest"] for b in res["branches"] if b["kept_at_rest"] is not None]
         axes[1].plot(rho, kept, "o-", label=label)
         cs = [b for b in res["branches"] if b["c"] is not None]
-        axes[2].errorbar([b["rho_max"] for b in cs], [b["c"] for b in cs],
-                         yerr=[b["c_error"] for b in cs], fmt="o-", capsize=3, label=label)
+        line = axes[2].errorbar([b["rho_max"] for b in cs], [b["c"] for b in cs],
+                                yerr=[b["c_error"] for b in cs], fmt="o-", capsize=3,
+                                label=label)
+        ts = [b for b in res["branches"] if b["c_tangent"] is not None]
+        if ts:
+            axes[2].plot([b["rho_max"] for b in ts], [b["c_tangent"] for b in ts], "s--",
+                         mfc="none", color=line[0].get_color(), label=f"{label}, static tangent")
     axes[0].set(xlabel="density ρ (kg/m³)", ylabel="loading pressure P (MPa)",
                 title="loading curve (fitted table)")
     axes[1].set(xlabel="ρmax (kg/m³)", ylabel="pressure kept at rest (%)",
                 title="settled pressure / loading pressure at ρmax")
     axes[1].axhline(80, color="grey", lw=0.8, ls=":")
+    # an error bar of a branch with no elastic c (thousands of m/s) would hide the rest
+    values = [v for res in results for b in res["branches"]
+              for v in (b["c"], b["c_tangent"]) if v is not None]
+    if values:
+        axes[2].set_ylim(0.0, 1.15 * max(values))
     axes[2].set(xlabel="ρmax (kg/m³)", ylabel="c(ρmax) (m/s)",
-                title="unloading sound speed, with fit error")
+                title="c(ρmax): stairs' fit (error bars), static tangent (open)")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend()
@@ -104,7 +116,8 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_figure(results, labels, out)
-    report = {"units": {"density": "kg/m^3", "pressure": "Pa", "c": "m/s", "kept_at_rest": "1"},
+    report = {"units": {"density": "kg/m^3", "pressure": "Pa", "c": "m/s", "c_tangent": "m/s",
+                        "kept_at_rest": "1"},
               "cases": {label: {k: v for k, v in res.items() if k != "curve"}
                         for label, res in zip(labels, results)}}
     with atomic_path(out / "compare.json") as tmp:

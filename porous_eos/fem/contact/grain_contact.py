@@ -130,6 +130,11 @@ class GrainContact:
                                "contact build (a pair in contact missing from the candidates)")
         self.rec.stick[at] = forces
 
+    def _lists_stale(self, moved2: float) -> bool:
+        """Whether candidate lists built where the surface nodes have since moved by at most
+        sqrt(moved2) (m) may miss a pair within reach (module broad_phase)."""
+        return moved2 > (0.5 * self.margin) ** 2
+
     # ---- per step ---------------------------------------------------------------------------
     #: key of this term's state in the solver's checkpoint (FemState.terms)
     name = "contact"
@@ -146,7 +151,7 @@ class GrainContact:
         else:
             moved2, step = surface_travel(x, self._x_build, self._x_last, self.surface.snodes,
                                           self.snode_moved, self._chunks)
-            if moved2 > (0.5 * self.margin) ** 2:
+            if self._lists_stale(moved2):
                 self.rebuild(x)
             else:
                 self.travel += step
@@ -174,8 +179,8 @@ class GrainContact:
         v = np.ascontiguousarray(v, dtype=np.float64)
         term = self
         snodes = self.surface.snodes
-        if self._x_build is None or np.max(np.sum((x[snodes] - self._x_build) ** 2, axis=1)) \
-                > (0.5 * self.margin) ** 2:
+        if self._x_build is None or self._lists_stale(
+                np.max(np.sum((x[snodes] - self._x_build) ** 2, axis=1))):
             # its candidate lists may miss a pair now: a copy, built here
             term = copy.deepcopy(self)
             term._x_build = term._stick_restored = None   # no history: only where springs are
