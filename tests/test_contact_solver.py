@@ -331,31 +331,38 @@ class ShearPair:
         f[:, 0] += self.force * scale * self.share
 
 
+def _sheared_blocks():
+    """Block B (2 x 2 x 1 cells) pressed 2 nm into block A (5 x 5 x 2) between the
+    frictionless z walls, for the tests that shear the contact between them: B lies off A's
+    grid (no node of one block on an edge of the other, whose penalty force would resist a
+    pull by geometry alone), the centres level in y (a pull along x has no torque about z,
+    which nothing but friction would resist). Returns (mesh, upper (B's nodes), the walls'
+    keyword arguments, the wall programme, the fem config, the nodal masses)."""
+    from porous_eos.meshing.box import box_tet_mesh
+
+    overlap = 2e-9
+    a = box_tet_mesh((5, 5, 2), (1e-3, 1e-3, 0.5e-3))
+    b = box_tet_mesh((2, 2, 1), (0.5e-3, 0.5e-3, 0.25e-3))
+    xb = b.nodes + [0.28e-3, 0.25e-3, 0.5e-3 - overlap]
+    mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
+    walls = dict(wall_lo=[-1.0, -1.0, 0.0], wall_hi=[1.0, 1.0, 0.75e-3 - overlap])
+    fixed = wl.WallProgramme.triaxial(0.0, active=(False,) * 4 + (True, True))
+    fem = replace(load_config().fem, output_steps=20)
+    return (mesh, mesh.node_body == 1, walls, fixed, fem,
+            QUARTZ.density * mesh.nodal_volume)
+
+
 @pytest.mark.slow
 def test_stick_spring_holds_a_pull_below_mu_n_where_the_velocity_law_creeps():
-    """Block B pressed on block A (as above), then pulled one way and A the other with half
+    """Block B pressed on block A (_sheared_blocks), then pulled one way and A the other with half
     of mu N: Coulomb's law holds the blocks together. The spring law does: after the pull's
     ramp (2 us) their relative displacement stays where the stick springs and the blocks'
     shear put it, within 5 % of it over the next 6 us (measured: 1 %, the ringing of the ramp
     dying out). The velocity-regularized law cannot: it needs a sliding velocity for any
     force (0.577 v_eps at each contact for half of mu N) and creeps more than ten times that
     displacement over the same time (measured: 40 times; the blocks also turn a little)."""
-    from porous_eos.meshing.box import box_tet_mesh
-
     mu, v_eps = 0.3, 1e-4
-    a = box_tet_mesh((5, 5, 2), (1e-3, 1e-3, 0.5e-3))
-    b = box_tet_mesh((2, 2, 1), (0.5e-3, 0.5e-3, 0.25e-3))
-    overlap = 2e-9
-    # off A's grid (no node of one block on an edge of the other, whose penalty force would
-    # resist the pull by geometry alone), the centres level in y (the pull has no torque
-    # about z, which nothing but friction would resist)
-    xb = b.nodes + [0.28e-3, 0.25e-3, 0.5e-3 - overlap]
-    mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
-    upper = mesh.node_body == 1
-    walls = dict(wall_lo=[-1.0, -1.0, 0.0], wall_hi=[1.0, 1.0, 0.75e-3 - overlap])
-    fixed = wl.WallProgramme.triaxial(0.0, active=(False,) * 4 + (True, True))
-    fem = replace(load_config().fem, output_steps=20)
-    mass = QUARTZ.density * mesh.nodal_volume
+    mesh, upper, walls, fixed, fem, mass = _sheared_blocks()
     creep = {}
     for law in ("spring", "velocity"):
         contact = make_contact(mesh, friction=mu, friction_law=law, friction_velocity=v_eps)
@@ -391,17 +398,8 @@ def test_a_checkpoint_keeps_the_stick_springs_bit_for_bit():
     fresh contact term, which gets the stick forces from the checkpoint, continues exactly as
     the uninterrupted run."""
     from porous_eos.fem.state import FemState
-    from porous_eos.meshing.box import box_tet_mesh
 
-    a = box_tet_mesh((5, 5, 2), (1e-3, 1e-3, 0.5e-3))
-    b = box_tet_mesh((2, 2, 1), (0.5e-3, 0.5e-3, 0.25e-3))
-    xb = b.nodes + [0.28e-3, 0.25e-3, 0.5e-3 - 2e-9]
-    mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
-    upper = mesh.node_body == 1
-    walls = dict(wall_lo=[-1.0, -1.0, 0.0], wall_hi=[1.0, 1.0, 0.75e-3 - 2e-9])
-    fixed = wl.WallProgramme.triaxial(0.0, active=(False,) * 4 + (True, True))
-    fem = replace(load_config().fem, output_steps=20)
-    mass = QUARTZ.density * mesh.nodal_volume
+    mesh, upper, walls, fixed, fem, mass = _sheared_blocks()
 
     def solver(state=None):
         s = FemSolver(mesh, QUARTZ, fixed, fem, state=state, **walls)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Compare EOS files of one RVE built with different settings (e.g. the grain friction):
 the loading curves, the fraction of the loading pressure each ρmax keeps at rest, and c(ρmax)
-with its fit error, beside the static tangent's c where the branch has one. Writes compare.png and compare.json (every number with its unit) in OUT.
+with its fit error, beside the static tangent's c where the branch has one. Writes compare.png
+and compare.json (every number with its unit) in OUT.
 
     python validation/compare_builds.py mu0.h5 mu0.2.h5 mu0.5.h5 \\
         --labels "μ = 0,μ = 0.2,μ = 0.5" --out validation/results/friction

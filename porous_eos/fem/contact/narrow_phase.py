@@ -231,9 +231,12 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
         run_energy[r] = 0.0
         run_power[r] = 0.0
         run_clear_until[r] = -np.inf
-        # a spring's stick force lives while its record stays in contact
-        sx, sy, sz = run_stick[r, 0], run_stick[r, 1], run_stick[r, 2]
-        run_stick[r, 0] = run_stick[r, 1] = run_stick[r, 2] = 0.0
+        # a spring's stick force lives while its record stays in contact (frictionless and
+        # velocity-law runs never touch the stick forces: they stay zero)
+        sx = sy = sz = 0.0
+        if stick_ratio > 0.0:
+            sx, sy, sz = run_stick[r, 0], run_stick[r, 1], run_stick[r, 2]
+            run_stick[r, 0] = run_stick[r, 1] = run_stick[r, 2] = 0.0
         if best_t < 0:
             continue
         t = best_t

@@ -153,10 +153,10 @@ def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_ma
                     if np.linalg.norm(s_turned) > 0:
                         s_turned *= np.linalg.norm(s_old) / np.linalg.norm(s_turned)
                     trial = s_turned - k_t * v_t * dt
-                    f_t = trial * min(1.0, cap / np.linalg.norm(trial)) \
-                        if np.linalg.norm(trial) > 0 else trial
+                    length = np.linalg.norm(trial)
+                    f_t = trial * min(1.0, cap / length) if length > 0 else trial
                     if dt > 0:
-                        power += cap * max(0.0, np.linalg.norm(trial) - cap) / k_t / dt
+                        power += cap * max(0.0, length - cap) / k_t / dt
                     energy += 0.5 * np.dot(f_t, f_t) / k_t
                     new_stick[(int(node), int(other))] = f_t
                 else:
