@@ -1,16 +1,21 @@
-"""Cost of a whole RVE loading run with grain-grain contact (issue: contact and protocol).
+"""Cost of a whole RVE loading run with grain-grain contact (issue 18, item 2: the RVE step).
 
 Part 1, the paper's RVE: 80 grains at h = L/40, triaxial loading at the default strain rate up
-to 2820 kg/m^3. Prints the wall time, the steps, the tets, the cost per element-step in all and
-split into the element + nodal update, the contact's narrow phase and its broad phase (grid and
-candidate-list rebuilds); the bar is contact <= 50 % of the element cost.
+to 2820 kg/m^3. Prints the wall time, the steps, the tets and the cost per element-step, in all
+and split into its phases: the element pass, the nodal update, the contact's narrow phase
+(surface travel, records, scatter) and broad phase (grid and candidate-list rebuilds), and the
+rest (the solver's Python per step, histories, stop checks). Then the same element pass and
+nodal update timed alone on the loaded RVE's own arrays (the isolated kernels, in the same
+run), and the issue's bars: element + nodal update within 1.2x of the isolated kernels,
+contact <= 25 % of the element cost, all <= 30 ns per element-step.
 
 Part 2, the peer run: the same loading on 8x the grains at the same h per grain size (twice the
 box, twice the elements per box) against the small one, to a shorter target density. Steps are
 the same (same h, same strain history), so the cost ratio is the ratio of the element counts
-if the run is linear in the elements: the bar is <= 10x for 8x the grains.
+if the run is linear in the elements: the bar is <= 8x for 8x the grains (7.7x the tets).
 
     python benchmarks/bench_rve.py                     # the issue's sizes (long: ~1 h on 2 cores)
+    python benchmarks/bench_rve.py --skip part2 --elements-per-box 24 --target 2300   # minutes
     python benchmarks/bench_rve.py --grains 20 --elements-per-box 16 --peer-target 1800
 
 The machine is shared: read the load average printed first.
@@ -20,6 +25,8 @@ from __future__ import annotations
 
 import argparse
 import time
+
+import numpy as np
 
 from stamp import stamp  # the benchmarks' folder is the script's, on sys.path
 
@@ -43,10 +50,73 @@ def time_contact(contact) -> dict:
     return spent
 
 
-def timed_loading(grains: int, elements_per_box: int, target: float, seed: int, rate: float):
-    """Pack, mesh and load one RVE to ``target``; returns the figures of the loading run."""
+def time_calls(module, name: str, spent: dict, key: str):
+    """Replace ``module.name`` by a wrapper that adds the seconds of each call to spent[key]
+    (the solver and the contact look their kernels up on the module at every call); returns
+    the original."""
+    original = getattr(module, name)
+
+    def wrapper(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            spent[key] = spent.get(key, 0.0) + time.perf_counter() - t0
+
+    setattr(module, name, wrapper)
+    return original
+
+
+def isolated_kernels(solver, rounds: int = 5, steps: int = 10) -> tuple[float, float]:
+    """The element pass and the nodal update alone on the solver's arrays (copies of the state
+    they change), ``rounds`` x ``steps`` calls each, on the thread count the run ended on:
+    (best element s, best nodal s) per call, threads."""
+    import numba
+
+    from porous_eos.fem import element as el
+    from porous_eos.fem import walls as wl
+
+    choice = solver.thread_choice
+    threads = choice.current if choice is not None else solver.n_threads
+    previous = numba.get_num_threads()
+    numba.set_num_threads(min(threads, previous))
+
+    s, mat, fem = solver.state, solver.material, solver.fem
+    stress, eps_p, x, v = s.stress.copy(), s.eps_p.copy(), s.x.copy(), s.v.copy()
+    on = np.array(solver.programme.active, dtype=np.float64)
+    best_el = best_nodal = np.inf
+    for _ in range(rounds):
+        t_el = t_nodal = 0.0
+        for _ in range(steps):
+            t0 = time.perf_counter()
+            el.element_pass(s.x, s.v, solver.kernel_tets, solver.vol0, stress, eps_p,
+                            solver.p_nodal, solver.nodal_weight, s.dt, mat.bulk_modulus,
+                            mat.shear_modulus, mat.density, mat.yield_stress, mat.hardening,
+                            fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic,
+                            solver.force_buf, solver.tet_bounds, solver.element_out,
+                            solver.density_scale)
+            t1 = time.perf_counter()
+            wl.nodal_update(x, v, solver.mass, solver.force_buf, solver.f_extra, True, s.dt,
+                            s.dt, s.wall_lo, s.wall_hi, on, solver.node_bounds,
+                            solver.nodal_out)
+            t2 = time.perf_counter()
+            t_el += t1 - t0
+            t_nodal += t2 - t1
+        best_el = min(best_el, t_el / steps)
+        best_nodal = min(best_nodal, t_nodal / steps)
+    numba.set_num_threads(previous)
+    return best_el, best_nodal, threads
+
+
+def timed_loading(grains: int, elements_per_box: int, target: float, seed: int, rate: float,
+                  isolated: bool = False):
+    """Pack, mesh and load one RVE to ``target``; returns the figures of the loading run (and,
+    with ``isolated``, of its kernels alone at the end)."""
     from porous_eos import simulate as sm
     from porous_eos.config import load_config
+    from porous_eos.fem import element as el
+    from porous_eos.fem import walls as wl
+    from porous_eos.fem.contact import grain_contact as gc
     from porous_eos.fem.material import Material
     from porous_eos.fem.solver import StopWhen
     from porous_eos.meshing import mesh_packing
@@ -63,39 +133,71 @@ def timed_loading(grains: int, elements_per_box: int, target: float, seed: int, 
                             sm.loading_programme(cfg.simulation, mesh.box_length), lo, hi)
     contact = solver.force_terms[0]
     spent = time_contact(contact)
-    # compile outside the timing
-    solver.run(StopWhen(steps=2))
-    spent.update(contact=0.0, rebuild=0.0)
-    steps0 = solver.state.step
-    t0 = time.perf_counter()
-    solver.run(StopWhen(density_at_least=target))
-    wall = time.perf_counter() - t0
+    phases = {}
+    originals = [(el, "element_pass", time_calls(el, "element_pass", phases, "element")),
+                 (wl, "nodal_update", time_calls(wl, "nodal_update", phases, "nodal"))]
+    for name in ("surface_travel", "triangle_moves", "narrow_phase", "scatter_forces"):
+        if hasattr(gc, name):
+            originals.append((gc, name, time_calls(gc, name, phases, "narrow")))
+    try:
+        # compile outside the timing
+        solver.run(StopWhen(steps=2))
+        spent.update(contact=0.0, rebuild=0.0)
+        phases.clear()
+        steps0 = solver.state.step
+        t0 = time.perf_counter()
+        solver.run(StopWhen(density_at_least=target))
+        wall = time.perf_counter() - t0
+    finally:
+        for module, name, original in originals:
+            setattr(module, name, original)
     steps = solver.state.step - steps0
-    element_step = wall / (steps * mesh.n_tets) * 1e9
+    per = 1e9 / (steps * mesh.n_tets)        # seconds -> ns per element-step
     narrow = spent["contact"] - spent["rebuild"]
-    return {
+    r = {
         "grains": grains, "elements_per_box": elements_per_box, "tets": mesh.n_tets,
         "surface_nodes": len(contact.surface.snodes), "steps": steps, "wall_s": wall,
         "density": solver.density(), "pressure_MPa": solver.pressure() / 1e6,
-        "ns_per_element_step": element_step,
-        "element_ns": (wall - spent["contact"]) / (steps * mesh.n_tets) * 1e9,
-        "narrow_ns": narrow / (steps * mesh.n_tets) * 1e9,
-        "broad_ns": spent["rebuild"] / (steps * mesh.n_tets) * 1e9,
+        "ns_per_element_step": wall * per,
+        "element_ns": (wall - spent["contact"]) * per,
+        "narrow_ns": narrow * per,
+        "broad_ns": spent["rebuild"] * per,
+        "pass_ns": phases.get("element", 0.0) * per, "nodal_ns": phases.get("nodal", 0.0) * per,
+        "contact_kernels_ns": phases.get("narrow", 0.0) * per,
         "rebuilds": contact.rebuilds, "records": contact.records,
+        "thread_steps": dict(solver.thread_choice.steps_on) if solver.thread_choice else
+        {solver.n_threads: steps},
     }
+    r["rest_ns"] = r["ns_per_element_step"] - r["pass_ns"] - r["nodal_ns"] - r["narrow_ns"] \
+        - r["broad_ns"]
+    if isolated:
+        t_el, t_nodal, r["isolated_threads"] = isolated_kernels(solver)
+        r["isolated_pass_ns"] = t_el * 1e9 / mesh.n_tets
+        r["isolated_nodal_ns"] = t_nodal * 1e9 / mesh.n_tets
+    return r
 
 
 def report(label: str, r: dict):
-    contact_share = (r["narrow_ns"] + r["broad_ns"]) / r["element_ns"]
+    element = r["pass_ns"] + r["nodal_ns"]
+    contact = r["narrow_ns"] + r["broad_ns"]
     print(f"{label}: {r['grains']} grains, h = L/{r['elements_per_box']}, {r['tets']} tets, "
           f"{r['surface_nodes']} surface nodes")
     print(f"  to {r['density']:.0f} kg/m^3 (P {r['pressure_MPa']:.1f} MPa): {r['steps']} steps, "
-          f"{r['wall_s']:.1f} s, {r['ns_per_element_step']:.1f} ns per element-step")
-    print(f"  element + nodal update {r['element_ns']:.1f} ns, contact narrow phase "
-          f"{r['narrow_ns']:.1f} ns, broad phase {r['broad_ns']:.2f} ns ({r['rebuilds']} "
-          f"rebuilds): contact adds {100 * contact_share:.0f} % to the element cost "
-          f"(bar <= 50 %), broad phase {100 * r['broad_ns'] / r['ns_per_element_step']:.1f} % "
-          f"of the step")
+          f"{r['wall_s']:.1f} s, {r['ns_per_element_step']:.1f} ns per element-step "
+          f"(bar <= 30)")
+    print(f"  element pass {r['pass_ns']:.1f} ns, nodal update {r['nodal_ns']:.2f} ns, contact "
+          f"narrow phase {r['narrow_ns']:.1f} ns (its kernels {r['contact_kernels_ns']:.1f}), "
+          f"broad phase {r['broad_ns']:.2f} ns ({r['rebuilds']} rebuilds), the rest (Python per "
+          f"step, histories, stop checks) {r['rest_ns']:.2f} ns; steps per thread count "
+          f"{r['thread_steps']}")
+    print(f"  contact adds {100 * contact / element:.0f} % to the element pass + nodal update "
+          f"(bar <= 25 %)")
+    if "isolated_pass_ns" in r:
+        alone = r["isolated_pass_ns"] + r["isolated_nodal_ns"]
+        print(f"  the kernels alone on this RVE's arrays ({r['isolated_threads']} threads): "
+              f"element pass {r['isolated_pass_ns']:.1f}"
+              f" ns, nodal update {r['isolated_nodal_ns']:.2f} ns; in the run "
+              f"{element / alone:.2f}x that (bar <= 1.2x)")
 
 
 def main():
@@ -113,7 +215,7 @@ def main():
 
     if args.skip != "part1":
         report("part 1", timed_loading(args.grains, args.elements_per_box, args.target,
-                                       args.seed, args.rate))
+                                       args.seed, args.rate, isolated=True))
     if args.skip != "part2":
         scale = round(args.peer_factor ** (1 / 3))
         small = timed_loading(args.grains, args.elements_per_box, args.peer_target, args.seed,
@@ -124,7 +226,7 @@ def main():
         report("part 2, peer", big)
         print(f"  cost ratio peer/small {big['wall_s'] / small['wall_s']:.2f}x for "
               f"{big['tets'] / small['tets']:.2f}x the tets and {big['steps'] / small['steps']:.2f}x "
-              f"the steps (bar <= 10x for {args.peer_factor}x the grains); per element-step "
+              f"the steps (bar <= 8x for {args.peer_factor}x the grains); per element-step "
               f"{big['ns_per_element_step'] / small['ns_per_element_step']:.2f}x")
 
 

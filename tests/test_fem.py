@@ -62,6 +62,46 @@ def test_kernels_equal_numpy_reference(element, damping, stabilization):
     assert s.dt == pytest.approx(ref.dt, rel=1e-12)
 
 
+@pytest.mark.parametrize("damping", [0.0, 0.7])
+def test_blocked_nodal_update_equals_the_reference_and_zeroes_its_inputs(damping):
+    """The nodal update in blocks of BLOCK nodes: chunks of several blocks and a partial last
+    one, three force buffers and the extra forces summed, walls clamping some coordinates,
+    local damping; the buffers and the extra forces it takes are zero afterwards."""
+    from porous_eos.fem import walls as wl
+    from porous_eos.fem.element import BLOCK, chunk_bounds
+
+    rng = np.random.default_rng(3)
+    n, n_buf = 5 * BLOCK + 7, 3
+    x = rng.uniform(0.0, 1e-3, (n, 3))
+    v = rng.standard_normal((n, 3))
+    mass = rng.uniform(1e-9, 2e-9, n)
+    force_buf = rng.standard_normal((n_buf, n, 3)) * 1e-3
+    f_extra = rng.standard_normal((n, 3)) * 1e-4
+    forces = force_buf.sum(axis=0) + f_extra
+    extra_in = f_extra.copy()
+    lo, hi = np.full(3, 0.05e-3), np.full(3, 0.95e-3)      # ~10 % of the nodes past a wall
+    on = np.array([1.0, 1.0, 1.0, 0.0, 1.0, 1.0])          # the y_hi wall off
+    dt_prev, dt_next = 1e-9, 1.1e-9
+    ref_x, ref_v, ref_wall, ref_kinetic, ref_damping = reference.nodal_update(
+        x, v, mass, forces, dt_prev, dt_next, lo, hi, on, damping)
+    out = np.zeros((n_buf, wl.N_NODAL_OUT))
+    bounds = chunk_bounds(n, n_buf)
+    assert len(np.unique(bounds)) == n_buf + 1 and bounds[1] > BLOCK   # blocks in every chunk
+    x_new, v_new = x.copy(), v.copy()
+    wl.nodal_update(x_new, v_new, mass, force_buf, f_extra, True, dt_prev, dt_next, lo, hi, on,
+                    bounds, out, damping)
+    total = out.sum(axis=0)
+    assert np.any(ref_wall[on > 0] > 0) and ref_wall[3] == 0.0
+    assert rel_diff(x_new, ref_x) < 1e-14 and rel_diff(v_new, ref_v) < 1e-12
+    assert rel_diff(total[:wl.N_WALLS], ref_wall) < 1e-12
+    assert total[wl.OUT_KINETIC] == pytest.approx(ref_kinetic, rel=1e-12)
+    assert total[wl.OUT_DAMPING_WORK] == pytest.approx(ref_damping, rel=1e-10, abs=0.0)
+    assert (total[wl.OUT_DAMPING_WORK] < 0) == (damping > 0)
+    extra_work = np.sum(extra_in * 0.5 * (v + v_new)) * 0.5 * (dt_prev + dt_next)
+    assert total[wl.OUT_EXTRA_WORK] == pytest.approx(extra_work, rel=1e-12)
+    assert not force_buf.any() and not f_extra.any()
+
+
 def test_parallel_equals_serial_and_reruns_are_bit_identical():
     runs = {}
     for chunks in (1, 3, 3):

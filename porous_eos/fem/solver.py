@@ -44,6 +44,7 @@ Checkpoint / resume: the state, the recorded rows and the stop conditions are in
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Optional, Protocol
 
@@ -58,9 +59,17 @@ from .state import ENERGY_NAMES, FemState, RunResult, StepRows, StopWhen
 from .threads import ThreadChoice
 
 ELEMENT_TYPES = ("tet4", "tet4_nodal_pressure")
+#: the direction each wall pushes the grains along its axis: low walls +e_k, high walls -e_k
+_WALL_SIGN = np.array([1.0, -1.0] * 3)
 #: below this many tets the kernels run on one thread by default (fem.threads = 0): waking
 #: the threads costs more than the work they share
 PARALLEL_MIN_TETS = 10000
+
+
+def _nan_min(a: float, b: float) -> float:
+    """min(a, b) that keeps a NaN of either (Python's min drops one in second place), as
+    numpy's min does: the failure checks must see it."""
+    return b if (b < a or b != b) else a
 
 
 def limit_to_one_thread() -> None:
@@ -157,6 +166,7 @@ class FemSolver:
         self.f_extra = np.zeros((len(x0), 3))
         self.element_out = np.zeros((self.n_chunks, el.N_ELEMENT_OUT))
         self.nodal_out = np.zeros((self.n_chunks, wl.N_NODAL_OUT))
+        self._wall_on_of = None             # the programme _wall_on_floats belongs to
         self.nodal_weight = 1.0 - fem.nodal_pressure_stabilization \
             if fem.element == "tet4_nodal_pressure" else 0.0
         self.p_nodal = np.zeros(len(x0))
@@ -276,18 +286,32 @@ class FemSolver:
         where the step times say one is faster (``thread_choice``, fem.threads = 0), or fewer
         where the calling thread is capped (numba.set_num_threads, e.g. a one-thread worker)."""
         previous = numba.get_num_threads()
-        threads = min(self.n_threads, previous)
+        try:
+            self._threaded_step(previous, previous)
+        finally:
+            numba.set_num_threads(previous)
+
+    def _threaded_step(self, cap: int, now: int) -> int:
+        """One step on the thread count the choice gives, at most ``cap``; ``now`` is the count
+        set on entry (numba.set_num_threads is called only to change it). Returns the count
+        set on exit."""
+        threads = min(self.n_threads, cap)
         choice = self.thread_choice if threads > 1 else None
         if choice is not None:
             threads = min(choice.threads, threads)
-        numba.set_num_threads(threads)
+        if threads != now:
+            numba.set_num_threads(threads)
         start = time.perf_counter()
         try:
             self._step()
-        finally:
-            numba.set_num_threads(previous)
+        except BaseException:
+            # a step cut short may leave extra forces that the nodal update did not take (and
+            # zero): the next step must start from none
+            self.f_extra.fill(0.0)
+            raise
         if choice is not None:
             choice.record(time.perf_counter() - start)
+        return threads
 
     def _step(self):
         s, mat, fem = self.state, self.material, self.fem
@@ -301,44 +325,63 @@ class FemSolver:
                         self.force_buf, self.tet_bounds, self.element_out,
                         self.density_scale)
         use_extra = bool(self.force_terms)
-        if use_extra:
-            self.f_extra.fill(0.0)
+        if use_extra:      # f_extra is zero here: the nodal update zeroes what it takes
             for term in self.force_terms:
                 term.add_forces(s.x, s.v, self.f_extra, s.dt, s.time)
-        eo = self.element_out
-        work = eo[:, :3].sum(axis=0)
-        dt_next = min(fem.time_step_safety * float(eo[:, el.OUT_MIN_DT].min()),
-                      self.max_time_step)
-        self._check(work, float(eo[:, el.OUT_MIN_VOLUME_RATIO].min()), dt_next)
+        # the chunks' sums in chunk order, as numpy's sum over the rows adds them; in Python
+        # floats: a few chunks, where numpy's per-call cost is most of a small model's step
+        rows = self.element_out.tolist()
+        work = rows[0][:3]
+        min_dt, min_ratio = rows[0][el.OUT_MIN_DT], rows[0][el.OUT_MIN_VOLUME_RATIO]
+        for row in rows[1:]:
+            work = [w + r for w, r in zip(work, row)]
+            min_dt = _nan_min(min_dt, row[el.OUT_MIN_DT])
+            min_ratio = _nan_min(min_ratio, row[el.OUT_MIN_VOLUME_RATIO])
+        dt_next = min(fem.time_step_safety * min_dt, self.max_time_step)
+        self._check(work, min_ratio, dt_next)
         if s.dt_reference == 0.0:
             s.dt_reference = dt_next
         u = self.programme.velocity(s.time + 0.5 * dt_next)
         s.wall_lo += dt_next * u[0::2]
         s.wall_hi += dt_next * u[1::2]
-        wall_on = np.array(self.programme.active, dtype=np.float64)
+        wall_on = self._wall_on()
         wl.nodal_update(s.x, s.v, self.mass, self.force_buf, self.f_extra, use_extra, s.dt,
                         dt_next, s.wall_lo, s.wall_hi, wall_on, self.node_bounds, self.nodal_out,
                         self.damping)
-        no = self.nodal_out.sum(axis=0)
+        rows = self.nodal_out.tolist()
+        no = rows[0]
+        for row in rows[1:]:
+            no = [a + b for a, b in zip(no, row)]
         dt_node = 0.5 * (s.dt + dt_next)
-        forces = no[:wl.N_WALLS] * wall_on
+        forces = np.array(no[:wl.N_WALLS]) * wall_on
         u_mid = 0.5 * (s.wall_velocity + u)
-        sign = np.array([1.0, -1.0] * 3)   # low wall pushes along +e_k, high wall along -e_k
+        # the low wall pushes along +e_k, the high wall along -e_k; summed in wall order
+        wall_power = 0.0
+        for p in (_WALL_SIGN * forces * u_mid).tolist():
+            wall_power += p
         E = s.energy
         E[0] = no[wl.OUT_KINETIC]
         E[1] += work[0]
         E[2] += work[1]
         E[3] += work[2]
-        E[4] += dt_node * float(np.sum(sign * forces * u_mid))
+        E[4] += dt_node * wall_power
         E[5] -= no[wl.OUT_EXTRA_WORK]
         E[7] -= no[wl.OUT_DAMPING_WORK]
-        if not np.isfinite(E[0]):
+        if not math.isfinite(no[wl.OUT_KINETIC]):
             self._fail("a node velocity became NaN or infinite", self._bad_element())
         s.wall_force = forces
         s.wall_velocity = u
         s.dt = dt_next
         s.time += dt_next
         s.step += 1
+
+    def _wall_on(self) -> np.ndarray:
+        """The programme's active walls as 0/1 floats (the programme may be replaced between
+        steps: kept per programme)."""
+        if self._wall_on_of is not self.programme:
+            self._wall_on_of = self.programme
+            self._wall_on_floats = np.array(self.programme.active, dtype=np.float64)
+        return self._wall_on_floats
 
     # ---- failures ------------------------------------------------------------------------
 
@@ -370,7 +413,8 @@ class FemSolver:
             ratio = el.tet_volumes(s.x, self.tets) / self.vol0
             e = int(np.argmin(ratio))
             self._fail(f"inverted (volume ratio V/V0 = {ratio[e]:.3g})", e)
-        if not (np.all(np.isfinite(work)) and np.isfinite(dt_next) and np.isfinite(min_ratio)):
+        if not (all(math.isfinite(w) for w in work) and math.isfinite(dt_next)
+                and math.isfinite(min_ratio)):
             self._fail("stress or geometry became NaN or infinite", self._bad_element())
         if s.dt_reference > 0.0 and dt_next < self.fem.min_time_step_ratio * s.dt_reference:
             length = el.characteristic_length(s.x, self.tets)
@@ -393,17 +437,21 @@ class FemSolver:
             self.record()
         done = 0
         out_every = self.fem.output_steps
-        while True:
-            reason = self._stop_reason(stop, done)
-            if reason:
-                if self.history["step"][-1] != self.state.step:
+        cap = threads = numba.get_num_threads()    # the calling thread's cap, restored after
+        try:
+            while True:
+                reason = self._stop_reason(stop, done)
+                if reason:
+                    if self.history["step"][-1] != self.state.step:
+                        self.record()
+                    self._save_terms()
+                    return RunResult(reason, done)
+                threads = self._threaded_step(cap, threads)
+                done += 1
+                if self.state.step % out_every == 0:
                     self.record()
-                self._save_terms()
-                return RunResult(reason, done)
-            self.step()
-            done += 1
-            if self.state.step % out_every == 0:
-                self.record()
+        finally:
+            numba.set_num_threads(cap)    # also after a step that raised, whatever it had set
 
     def _stop_reason(self, stop: StopWhen, done: int) -> str:
         if stop.steps is not None and done >= stop.steps:

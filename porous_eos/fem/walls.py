@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .element import ORDERED_OPTIONS, THREE
+from .element import BLOCK, ONE, ORDERED_OPTIONS, THREE, TWO
 
 N_WALLS = 6
 #: columns of the per-chunk output of :func:`nodal_update`: 6 wall forces, kinetic energy, work
@@ -105,19 +105,55 @@ def axis_stresses(forces: np.ndarray, lo: np.ndarray, hi: np.ndarray, active) ->
     return out
 
 
+@njit(inline="always", **ORDERED_OPTIONS)
+def _update_component(xf, vf, j, f, inv_m, dt_node, dt_next, inv_dt_next, lo, hi, on_lo, on_hi,
+                      damping):
+    """One coordinate j of one node (flat index 3 i + k) under its total force f (N): the
+    central-difference update, the local damping and the clamp to the walls of its axis.
+    Returns (penetration into the low wall, into the high wall, v^(n-1/2), v^(n+1/2), damping
+    force)."""
+    v_old = vf[j]
+    v_new = v_old + dt_node * f * inv_m
+    x_new = xf[j] + dt_next * v_new
+    pen_lo = max(lo - x_new, 0.0) * on_lo
+    pen_hi = max(x_new - hi, 0.0) * on_hi
+    fd = 0.0
+    if damping > 0.0 and pen_lo == 0.0 and pen_hi == 0.0:
+        # a free component: opposed by a fraction of its unbalanced force, which vanishes in
+        # equilibrium whatever the velocity, so a quasi-static state is not biased. A component
+        # held by a wall moves with the wall and is not damped: its force is the wall's reading
+        # of the grains' push (damping it would add +-damping |f| as the sign of its round-off
+        # velocity flips).
+        fd = -damping * abs(f) * ((v_old > 0.0) - (v_old < 0.0))
+        v_new = v_old + dt_node * (f + fd) * inv_m
+        x_new = xf[j] + dt_next * v_new
+        pen_lo = max(lo - x_new, 0.0) * on_lo
+        pen_hi = max(x_new - hi, 0.0) * on_hi
+    shift = pen_lo - pen_hi
+    xf[j] = x_new + shift
+    vf[j] = v_new + shift * inv_dt_next
+    return pen_lo, pen_hi, v_old, v_new + shift * inv_dt_next, fd
+
+
 @njit(parallel=True, **ORDERED_OPTIONS)   # its sums: energies, wall forces
 def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wall_lo, wall_hi,
                  wall_on, bounds, out, damping=0.0):
     """Central-difference update of the nodes from time n to n+1, with the wall constraints.
 
-    f = sum of the per-chunk element force buffers (zeroed here for the next step) + f_extra
-    (the extra force terms, e.g. contact, when ``use_extra``), less the local damping
+    f = sum of the per-chunk element force buffers + f_extra (the extra force terms, e.g.
+    contact, when ``use_extra``), both zeroed here for the next step, less the local damping
     ``damping`` |f| sign(v^(n-1/2)) on each component that no wall holds (Cundall & Strack
     1979; 0 = none: the force is exactly f); v^(n+1/2) = v^(n-1/2) + dt_n f/m
     with dt_n = (dt_prev + dt_next)/2; x^(n+1) = x^n + dt_next v^(n+1/2); then each coordinate is
     put back inside [wall_lo, wall_hi] (the wall positions at n+1) where the wall is on.
     ``out[c]``: the chunk's wall forces on the grains (6, N, each >= 0, pushing into the box),
     kinetic energy at n+1/2, the work of f_extra and the work of the damping over the step.
+
+    In blocks of BLOCK nodes (``bounds`` are block-aligned, el.chunk_bounds): the buffers are
+    first summed over the block's coordinates in one contiguous loop per buffer (a loop over
+    the buffers inside the loop over the nodes, whose trip count is known only at run time,
+    cost twice as much), in the order buffer 0, 1, ..., then f_extra, as before; then each node.
+    The positions and velocities are the same bits as a single loop's.
     """
     n_chunks = len(bounds) - 1
     n_buf = force_buf.shape[0]
@@ -135,6 +171,8 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
     on_lo0, on_lo1, on_lo2 = wall_on[0], wall_on[2], wall_on[4]
     on_hi0, on_hi1, on_hi2 = wall_on[1], wall_on[3], wall_on[5]
     for c in prange(n_chunks):
+        force = np.empty(3 * BLOCK)       # the block's total force per coordinate
+        extra = np.zeros(3 * BLOCK)       # its f_extra part (the extra terms' work)
         f_lo0 = 0.0
         f_lo1 = 0.0
         f_lo2 = 0.0
@@ -144,56 +182,53 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
         kinetic = 0.0
         extra_work = 0.0
         damping_work = 0.0
-        for i in range(np.uintp(bounds[c]), np.uintp(bounds[c + 1])):
-            m = mass[i]
-            inv_m = 1.0 / m
-            for k in range(3):
-                j = i * THREE + np.uintp(k)
-                f = 0.0
-                for b in range(n_buf):
-                    f += fbf[b, j]
-                    fbf[b, j] = 0.0
-                fe = fef[j] if use_extra else 0.0
-                f += fe
-                v_old = vf[j]
-                v_new = v_old + dt_node * f * inv_m
-                x_new = xf[j] + dt_next * v_new
-                # k is a constant once LLVM unrolls this loop: the selects fold away
-                lo = lo0 if k == 0 else (lo1 if k == 1 else lo2)
-                hi = hi0 if k == 0 else (hi1 if k == 1 else hi2)
-                on_lo = on_lo0 if k == 0 else (on_lo1 if k == 1 else on_lo2)
-                on_hi = on_hi0 if k == 0 else (on_hi1 if k == 1 else on_hi2)
-                pen_lo = max(lo - x_new, 0.0) * on_lo
-                pen_hi = max(x_new - hi, 0.0) * on_hi
-                fd = 0.0
-                if damping > 0.0 and pen_lo == 0.0 and pen_hi == 0.0:
-                    # a free component: opposed by a fraction of its unbalanced force, which
-                    # vanishes in equilibrium whatever the velocity, so a quasi-static state
-                    # is not biased. A component held by a wall moves with the wall and is not
-                    # damped: its force is the wall's reading of the grains' push (damping it
-                    # would add +-damping |f| as the sign of its round-off velocity flips).
-                    fd = -damping * abs(f) * ((v_old > 0.0) - (v_old < 0.0))
-                    v_new = v_old + dt_node * (f + fd) * inv_m
-                    x_new = xf[j] + dt_next * v_new
-                    pen_lo = max(lo - x_new, 0.0) * on_lo
-                    pen_hi = max(x_new - hi, 0.0) * on_hi
-                shift = pen_lo - pen_hi
-                x_new += shift
-                v_new += shift * inv_dt_next
-                if k == 0:
-                    f_lo0 += m * pen_lo
-                    f_hi0 += m * pen_hi
-                elif k == 1:
-                    f_lo1 += m * pen_lo
-                    f_hi1 += m * pen_hi
-                else:
-                    f_lo2 += m * pen_lo
-                    f_hi2 += m * pen_hi
+        for b0 in range(bounds[c], bounds[c + 1], BLOCK):
+            n_nodes = min(BLOCK, bounds[c + 1] - b0)
+            base = np.uintp(3 * b0)
+            n_coords = np.uintp(3 * n_nodes)
+            for q in range(n_coords):
+                force[q] = 0.0
+            for b in range(n_buf):
+                for q in range(n_coords):
+                    force[q] += fbf[b, base + q]
+                    fbf[b, base + q] = 0.0
+            if use_extra:
+                for q in range(n_coords):
+                    extra[q] = fef[base + q]
+                    fef[base + q] = 0.0
+                for q in range(n_coords):
+                    force[q] += extra[q]
+            for lane in range(n_nodes):
+                i = np.uintp(b0 + lane)
+                m = mass[i]
+                inv_m = 1.0 / m
+                j = i * THREE
+                q = np.uintp(3 * lane)
+                # the three coordinates written out: each with its axis's walls
+                pen_lo, pen_hi, v_old, v_new, fd = _update_component(
+                    xf, vf, j, force[q], inv_m, dt_node, dt_next, inv_dt_next, lo0, hi0,
+                    on_lo0, on_hi0, damping)
+                f_lo0 += m * pen_lo
+                f_hi0 += m * pen_hi
                 kinetic += 0.5 * m * v_new * v_new
-                extra_work += fe * 0.5 * (v_old + v_new) * dt_node
+                extra_work += extra[q] * 0.5 * (v_old + v_new) * dt_node
                 damping_work += fd * 0.5 * (v_old + v_new) * dt_node
-                xf[j] = x_new
-                vf[j] = v_new
+                pen_lo, pen_hi, v_old, v_new, fd = _update_component(
+                    xf, vf, j + ONE, force[q + ONE], inv_m, dt_node, dt_next, inv_dt_next, lo1,
+                    hi1, on_lo1, on_hi1, damping)
+                f_lo1 += m * pen_lo
+                f_hi1 += m * pen_hi
+                kinetic += 0.5 * m * v_new * v_new
+                extra_work += extra[q + ONE] * 0.5 * (v_old + v_new) * dt_node
+                damping_work += fd * 0.5 * (v_old + v_new) * dt_node
+                pen_lo, pen_hi, v_old, v_new, fd = _update_component(
+                    xf, vf, j + TWO, force[q + TWO], inv_m, dt_node, dt_next, inv_dt_next, lo2,
+                    hi2, on_lo2, on_hi2, damping)
+                f_lo2 += m * pen_lo
+                f_hi2 += m * pen_hi
+                kinetic += 0.5 * m * v_new * v_new
+                extra_work += extra[q + TWO] * 0.5 * (v_old + v_new) * dt_node
+                damping_work += fd * 0.5 * (v_old + v_new) * dt_node
         out[c, 0] = f_lo0 * force_scale
         out[c, 1] = f_hi0 * force_scale
         out[c, 2] = f_lo1 * force_scale
