@@ -52,17 +52,14 @@ def make_solver(mesh, threads: int):
                      cfg.fem, chunks=threads, initial_velocity=v0)
 
 
-def time_steps(solver, steps: int):
-    """Wall and CPU seconds of ``steps`` steps, and of their element passes and nodal updates."""
+def kernels_alone(solver, steps: int, wall_on=None, use_extra: bool = False):
+    """Seconds of ``steps`` element passes and of ``steps`` nodal updates run alone on the
+    solver's arrays, on copies of the state they change (the solver's state is left as it was);
+    ``wall_on`` (default all six) and ``use_extra`` as the nodal update takes them."""
     s, mat, fem = solver.state, solver.material, solver.fem
-    numba.set_num_threads(solver.n_threads)
-    t_elem = t_nodal = 0.0
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    for _ in range(steps):
-        solver.step()
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    # the two kernels alone, on the same state (the nodal update on a copy)
+    wall_on = np.ones(6) if wall_on is None else np.asarray(wall_on, dtype=np.float64)
     stress, eps_p, x, v = s.stress.copy(), s.eps_p.copy(), s.x.copy(), s.v.copy()
+    t_elem = t_nodal = 0.0
     for _ in range(steps):
         t0 = time.perf_counter()
         el.element_pass(s.x, s.v, solver.kernel_tets, solver.vol0, stress, eps_p,
@@ -72,11 +69,23 @@ def time_steps(solver, steps: int):
                         solver.force_buf, solver.tet_bounds, solver.element_out,
                         solver.density_scale)
         t1 = time.perf_counter()
-        wl.nodal_update(x, v, solver.mass, solver.force_buf, solver.f_extra, False, s.dt, s.dt,
-                        s.wall_lo, s.wall_hi, np.ones(6), solver.node_bounds, solver.nodal_out)
+        wl.nodal_update(x, v, solver.mass, solver.force_buf, solver.f_extra, use_extra, s.dt,
+                        s.dt, s.wall_lo, s.wall_hi, wall_on, solver.node_bounds,
+                        solver.nodal_out)
         t2 = time.perf_counter()
         t_elem += t1 - t0
         t_nodal += t2 - t1
+    return t_elem, t_nodal
+
+
+def time_steps(solver, steps: int):
+    """Wall and CPU seconds of ``steps`` steps, and of their element passes and nodal updates."""
+    numba.set_num_threads(solver.n_threads)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    for _ in range(steps):
+        solver.step()
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    t_elem, t_nodal = kernels_alone(solver, steps)
     return wall, cpu, t_elem, t_nodal
 
 

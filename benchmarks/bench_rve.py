@@ -28,7 +28,8 @@ import time
 
 import numpy as np
 
-from stamp import stamp  # the benchmarks' folder is the script's, on sys.path
+from bench_fem import kernels_alone  # the benchmarks' folder is the script's, on sys.path
+from stamp import stamp
 
 
 def time_contact(contact) -> dict:
@@ -67,44 +68,25 @@ def time_calls(module, name: str, spent: dict, key: str):
     return original
 
 
-def isolated_kernels(solver, rounds: int = 5, steps: int = 10) -> tuple[float, float]:
-    """The element pass and the nodal update alone on the solver's arrays (copies of the state
-    they change), ``rounds`` x ``steps`` calls each, on the thread count the run ended on:
+def isolated_kernels(solver, rounds: int = 5, steps: int = 10) -> tuple[float, float, int]:
+    """The element pass and the nodal update alone on the solver's arrays (bench_fem's
+    kernels_alone), ``rounds`` x ``steps`` calls each, on the thread count the run ended on:
     (best element s, best nodal s) per call, threads."""
     import numba
-
-    from porous_eos.fem import element as el
-    from porous_eos.fem import walls as wl
 
     choice = solver.thread_choice
     threads = choice.current if choice is not None else solver.n_threads
     previous = numba.get_num_threads()
     numba.set_num_threads(min(threads, previous))
-
-    s, mat, fem = solver.state, solver.material, solver.fem
-    stress, eps_p, x, v = s.stress.copy(), s.eps_p.copy(), s.x.copy(), s.v.copy()
-    on = np.array(solver.programme.active, dtype=np.float64)
     best_el = best_nodal = np.inf
-    for _ in range(rounds):
-        t_el = t_nodal = 0.0
-        for _ in range(steps):
-            t0 = time.perf_counter()
-            el.element_pass(s.x, s.v, solver.kernel_tets, solver.vol0, stress, eps_p,
-                            solver.p_nodal, solver.nodal_weight, s.dt, mat.bulk_modulus,
-                            mat.shear_modulus, mat.density, mat.yield_stress, mat.hardening,
-                            fem.bulk_viscosity_linear, fem.bulk_viscosity_quadratic,
-                            solver.force_buf, solver.tet_bounds, solver.element_out,
-                            solver.density_scale)
-            t1 = time.perf_counter()
-            wl.nodal_update(x, v, solver.mass, solver.force_buf, solver.f_extra, True, s.dt,
-                            s.dt, s.wall_lo, s.wall_hi, on, solver.node_bounds,
-                            solver.nodal_out)
-            t2 = time.perf_counter()
-            t_el += t1 - t0
-            t_nodal += t2 - t1
-        best_el = min(best_el, t_el / steps)
-        best_nodal = min(best_nodal, t_nodal / steps)
-    numba.set_num_threads(previous)
+    try:
+        for _ in range(rounds):
+            t_el, t_nodal = kernels_alone(solver, steps, solver.programme.active,
+                                          use_extra=True)
+            best_el = min(best_el, t_el / steps)
+            best_nodal = min(best_nodal, t_nodal / steps)
+    finally:
+        numba.set_num_threads(previous)
     return best_el, best_nodal, threads
 
 
