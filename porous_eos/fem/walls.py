@@ -106,12 +106,13 @@ def axis_stresses(forces: np.ndarray, lo: np.ndarray, hi: np.ndarray, active) ->
 
 
 @njit(inline="always", **ORDERED_OPTIONS)
-def _update_component(xf, vf, j, f, inv_m, dt_node, dt_next, inv_dt_next, lo, hi, on_lo, on_hi,
-                      damping):
-    """One coordinate j of one node (flat index 3 i + k) under its total force f (N): the
-    central-difference update, the local damping and the clamp to the walls of its axis.
-    Returns (penetration into the low wall, into the high wall, v^(n-1/2), v^(n+1/2), damping
-    force)."""
+def _coordinate(xf, vf, j, f, extra, m, inv_m, dt_node, dt_next, inv_dt_next, lo, hi, on_lo,
+                on_hi, damping, f_lo, f_hi, kinetic, extra_work, damping_work):
+    """One coordinate j of one node (flat index 3 i + k, mass m) under its total force f (N),
+    ``extra`` of it from the extra terms: the central-difference update, the local damping and
+    the clamp to the walls of its axis; its terms are added to that axis's wall sums (f_lo,
+    f_hi: mass x penetration) and to the node sums (kinetic energy, work of the extra force and
+    of the damping), which it returns."""
     v_old = vf[j]
     v_new = v_old + dt_node * f * inv_m
     x_new = xf[j] + dt_next * v_new
@@ -131,8 +132,14 @@ def _update_component(xf, vf, j, f, inv_m, dt_node, dt_next, inv_dt_next, lo, hi
         pen_hi = max(x_new - hi, 0.0) * on_hi
     shift = pen_lo - pen_hi
     xf[j] = x_new + shift
-    vf[j] = v_new + shift * inv_dt_next
-    return pen_lo, pen_hi, v_old, v_new + shift * inv_dt_next, fd
+    v_new = v_new + shift * inv_dt_next
+    vf[j] = v_new
+    f_lo += m * pen_lo
+    f_hi += m * pen_hi
+    kinetic += 0.5 * m * v_new * v_new
+    extra_work += extra * 0.5 * (v_old + v_new) * dt_node
+    damping_work += fd * 0.5 * (v_old + v_new) * dt_node
+    return f_lo, f_hi, kinetic, extra_work, damping_work
 
 
 @njit(parallel=True, **ORDERED_OPTIONS)   # its sums: energies, wall forces
@@ -204,31 +211,19 @@ def nodal_update(x, v, mass, force_buf, f_extra, use_extra, dt_prev, dt_next, wa
                 inv_m = 1.0 / m
                 j = i * THREE
                 q = np.uintp(3 * lane)
-                # the three coordinates written out: each with its axis's walls
-                pen_lo, pen_hi, v_old, v_new, fd = _update_component(
-                    xf, vf, j, force[q], inv_m, dt_node, dt_next, inv_dt_next, lo0, hi0,
-                    on_lo0, on_hi0, damping)
-                f_lo0 += m * pen_lo
-                f_hi0 += m * pen_hi
-                kinetic += 0.5 * m * v_new * v_new
-                extra_work += extra[q] * 0.5 * (v_old + v_new) * dt_node
-                damping_work += fd * 0.5 * (v_old + v_new) * dt_node
-                pen_lo, pen_hi, v_old, v_new, fd = _update_component(
-                    xf, vf, j + ONE, force[q + ONE], inv_m, dt_node, dt_next, inv_dt_next, lo1,
-                    hi1, on_lo1, on_hi1, damping)
-                f_lo1 += m * pen_lo
-                f_hi1 += m * pen_hi
-                kinetic += 0.5 * m * v_new * v_new
-                extra_work += extra[q + ONE] * 0.5 * (v_old + v_new) * dt_node
-                damping_work += fd * 0.5 * (v_old + v_new) * dt_node
-                pen_lo, pen_hi, v_old, v_new, fd = _update_component(
-                    xf, vf, j + TWO, force[q + TWO], inv_m, dt_node, dt_next, inv_dt_next, lo2,
-                    hi2, on_lo2, on_hi2, damping)
-                f_lo2 += m * pen_lo
-                f_hi2 += m * pen_hi
-                kinetic += 0.5 * m * v_new * v_new
-                extra_work += extra[q + TWO] * 0.5 * (v_old + v_new) * dt_node
-                damping_work += fd * 0.5 * (v_old + v_new) * dt_node
+                # the three coordinates, each with its axis's walls
+                f_lo0, f_hi0, kinetic, extra_work, damping_work = _coordinate(
+                    xf, vf, j, force[q], extra[q], m, inv_m, dt_node, dt_next, inv_dt_next,
+                    lo0, hi0, on_lo0, on_hi0, damping, f_lo0, f_hi0, kinetic, extra_work,
+                    damping_work)
+                f_lo1, f_hi1, kinetic, extra_work, damping_work = _coordinate(
+                    xf, vf, j + ONE, force[q + ONE], extra[q + ONE], m, inv_m, dt_node, dt_next,
+                    inv_dt_next, lo1, hi1, on_lo1, on_hi1, damping, f_lo1, f_hi1, kinetic,
+                    extra_work, damping_work)
+                f_lo2, f_hi2, kinetic, extra_work, damping_work = _coordinate(
+                    xf, vf, j + TWO, force[q + TWO], extra[q + TWO], m, inv_m, dt_node, dt_next,
+                    inv_dt_next, lo2, hi2, on_lo2, on_hi2, damping, f_lo2, f_hi2, kinetic,
+                    extra_work, damping_work)
         out[c, 0] = f_lo0 * force_scale
         out[c, 1] = f_hi0 * force_scale
         out[c, 2] = f_lo1 * force_scale
