@@ -165,7 +165,8 @@ def plot(path, sizes, curves, cfg, target, args):
     rho_fine, p_fine = fits[sizes[-1]]
     for n in sizes:
         rho, p = fits[n]
-        left.semilogy(rho, np.maximum(p, 1e3) / MPA, label=f"h = L/{n} ({int(curves[n]['n_tets'])} tets)")
+        left.semilogy(rho, np.maximum(p, 1e3) / MPA,
+                      label=f"h = L/{n} ({int(curves[n]['n_tets'])} tets)")
         ratio = np.interp(rho_fine, rho, p) / np.maximum(p_fine, 1e-300)
         keep = p_fine > 0.5 * MPA
         right.plot(rho_fine[keep], ratio[keep], label=f"L/{n}")
@@ -180,8 +181,8 @@ def plot(path, sizes, curves, cfg, target, args):
     right.set_ylabel(f"pressure / pressure at L/{sizes[-1]}")
     right.legend(fontsize=8)
     right.grid(alpha=0.3)
-    fig.suptitle(f"loading curve against h: {args.preset} + {Path(args.config).name if args.config else 'defaults'}",
-                 fontsize=10)
+    config = Path(args.config).name if args.config else "defaults"
+    fig.suptitle(f"loading curve against h: {args.preset} + {config}", fontsize=10)
     save_png(fig, path)
 
 

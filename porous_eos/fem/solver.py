@@ -30,12 +30,13 @@ where a quasi-static state is wanted.
 Extra force terms (how grain-grain contact plugs in)
 ----------------------------------------------------
 Any object with ``add_forces(x, v, f, dt, time)`` in ``FemSolver(force_terms=[...])``: it reads
-x^n and v^(n-1/2) (read-only), *adds* its nodal forces (N) into ``f`` (n_nodes, 3, zeroed by the
-solver each step) and returns nothing; ``dt`` is the previous step dt^(n-1/2) (0 on the first
-step). The solver measures the work these forces do on the nodes (sum f . v_mid dt) itself, so the
-energy balance closes without the term reporting anything. A term with internal state (pair lists,
-a search counter) that must survive a checkpoint provides ``state_arrays() -> dict`` and
-``restore_state(dict)``; the solver stores them in ``FemState.terms``.
+x^n and v^(n-1/2) (read-only), *adds* its nodal forces (N) into ``f`` (n_nodes, 3, zero on
+entry: the nodal update zeroes it as it takes the forces) and returns nothing; ``dt`` is the
+previous step dt^(n-1/2) (0 on the first step). The solver measures the work these forces do
+on the nodes (sum f . v_mid dt) itself, so the energy balance closes without the term reporting
+anything. A term with internal state (pair lists, a search counter) that must survive a
+checkpoint provides ``state_arrays() -> dict`` and ``restore_state(dict)``; the solver stores
+them in ``FemState.terms``.
 
 Checkpoint / resume: the state, the recorded rows and the stop conditions are in
 :mod:`porous_eos.fem.state`; a solver restored from a saved ``FemState`` continues bit for bit.
