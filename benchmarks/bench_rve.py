@@ -32,29 +32,10 @@ from bench_fem import kernels_alone  # the benchmarks' folder is the script's, o
 from stamp import stamp
 
 
-def time_contact(contact) -> dict:
-    """Wrap the contact's add_forces and rebuild so that they add their seconds to the returned
-    dict ('contact': all of add_forces, rebuilds included; 'rebuild')."""
-    spent = {"contact": 0.0, "rebuild": 0.0}
-
-    def timed(method, key):
-        def wrapper(*args, **kwargs):
-            t0 = time.perf_counter()
-            try:
-                return method(*args, **kwargs)
-            finally:
-                spent[key] += time.perf_counter() - t0
-        return wrapper
-
-    contact.add_forces = timed(contact.add_forces, "contact")
-    contact.rebuild = timed(contact.rebuild, "rebuild")
-    return spent
-
-
 def time_calls(module, name: str, spent: dict, key: str):
-    """Replace ``module.name`` by a wrapper that adds the seconds of each call to spent[key]
-    (the solver and the contact look their kernels up on the module at every call); returns
-    the original."""
+    """Replace ``module.name`` (a module's function or an object's method) by a wrapper that
+    adds the seconds of each call to spent[key] (the solver and the contact look their
+    kernels up on the module at every call); returns the original."""
     original = getattr(module, name)
 
     def wrapper(*args, **kwargs):
@@ -66,6 +47,15 @@ def time_calls(module, name: str, spent: dict, key: str):
 
     setattr(module, name, wrapper)
     return original
+
+
+def time_contact(contact) -> dict:
+    """Wrap the contact's add_forces and rebuild so that they add their seconds to the returned
+    dict ('contact': all of add_forces, rebuilds included; 'rebuild')."""
+    spent = {"contact": 0.0, "rebuild": 0.0}
+    time_calls(contact, "add_forces", spent, "contact")
+    time_calls(contact, "rebuild", spent, "rebuild")
+    return spent
 
 
 def isolated_kernels(solver, rounds: int = 5, steps: int = 10) -> tuple[float, float, int]:
