@@ -500,6 +500,26 @@ def test_stick_springs_survive_a_contact_build_and_a_checkpoint():
                                   numba_forces(terms[0], x, v, 1e-9)[0])
 
 
+def test_a_build_that_loses_a_live_stick_spring_says_so():
+    """A stick spring is a contact's history: a build whose candidate lists miss its pair
+    (here, every pair: block B lifted off beyond reach between builds) stops with the count,
+    not a silent reset of the history."""
+    mu, delta, dt = 0.4, 1e-8, 1e-9
+    contact, x0, node_body, _ = _sliding_blocks(mu)
+    upper = node_body == 1
+    v = np.zeros_like(x0)
+    v[upper, 0] = delta / dt
+    x = x0.copy()
+    numba_forces(contact, x, np.zeros_like(x), dt)
+    x[upper, 0] += delta
+    numba_forces(contact, x, v, dt)
+    live = len(contact.stick_forces()[0])
+    assert live > 0
+    x[upper, 2] += 1e-3
+    with pytest.raises(RuntimeError, match=f"^{live} stick springs lost their record"):
+        contact.rebuild(x)
+
+
 def test_from_mesh_with_the_config_defaults():
     from porous_eos.meshing.model import GrainMesh
     h = 1e-4

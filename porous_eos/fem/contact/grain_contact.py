@@ -122,9 +122,12 @@ class GrainContact:
 
     def _place_stick_forces(self, keys, forces):
         new_keys = self._run_keys()
-        at = np.minimum(np.searchsorted(new_keys, keys), max(len(new_keys) - 1, 0))
-        found = new_keys[at] == keys if len(new_keys) else np.zeros(len(keys), bool)
         # a record in contact is within reach: every new build lists its pair
+        if len(new_keys) == 0:
+            found = np.zeros(len(keys), bool)
+        else:
+            at = np.minimum(np.searchsorted(new_keys, keys), len(new_keys) - 1)
+            found = new_keys[at] == keys
         if not np.all(found):
             raise RuntimeError(f"{int(np.sum(~found))} stick springs lost their record at a "
                                "contact build (a pair in contact missing from the candidates)")
