@@ -247,6 +247,73 @@ def test_calibration_recovers_the_parameters_the_model_was_run_with():
     assert len(result.evaluations) <= 40
 
 
+class _AnalyticRunner:
+    """A task runner whose "simulation" is a closed-form loading curve of sigma_y and beta:
+    a calibration's search, without the FEM."""
+
+    parallel_slots = 2
+    description = "analytic"
+
+    def __init__(self):
+        self.simulated = 0
+
+    @staticmethod
+    def curve(yield_stress, hardening):
+        rho = np.linspace(1690.0, 2400.0, 300)
+        strain = np.log(rho / 1690.0)
+        return rho, yield_stress * 3.0 * strain ** 0.7 + hardening * strain ** 2
+
+    def run(self, tasks, desc="", announce=False):
+        results = {}
+        for task in tasks:
+            material = task.config["material"]
+            rho, p = self.curve(material["yield_stress"], material["hardening"])
+            results[task.name] = {"loading": dataclasses.make_dataclass(
+                "History", ["density", "pressure"])(rho, p)}
+        self.simulated += len(tasks)
+        return execute.Outcome(results=results, computed=len(tasks))
+
+
+def test_calibration_skips_the_jacobian_the_fit_ends_without(monkeypatch, tmp_path):
+    """least_squares asks for a Jacobian at the point whose step ends the fit and never uses
+    it: the calibration answers with the last one, saving a round of d simulations, and finds
+    the very same point (bit for bit) as when it computes it."""
+    from porous_eos.studies import calibrate
+
+    cfg = load_config("draft")
+    densities = np.array([1740.0, 1870.0, 2000.0, 2140.0, 2250.0])
+    rho, p = _AnalyticRunner.curve(25e6, 500e6)
+    target = MeasuredCurve(densities, np.interp(densities, rho, p), "synthetic", "analytic")
+    runs = {}
+    for skip in (True, False):
+        if not skip:
+            monkeypatch.setattr(calibrate, "step_ends_fit", lambda *a: False)
+        runner = _AnalyticRunner()
+        result = Calibration(cfg, target, ["yield_stress", "hardening"],
+                             {"yield_stress": (1e7, 1.6e8), "hardening": (4e7, 4e9)}, runner,
+                             grid=3, coarse_grains=cfg.packing.grains,
+                             coarse_elements=cfg.mesh.elements_per_box,
+                             log=lambda *a: None).run()
+        runs[skip] = result, runner.simulated
+    (skipped, n_skipped), (full, n_full) = runs[True], runs[False]
+    assert skipped.best.params == full.best.params
+    assert skipped.best.params["yield_stress"] == pytest.approx(25e6, rel=1e-3)
+    assert skipped.best.params["hardening"] == pytest.approx(500e6, rel=1e-3)
+    assert n_skipped == n_full - 2
+    # the provenance file: the command, the code, every evaluation; build --config takes it
+    from porous_eos.studies.calibrate import write_material_file
+    path = write_material_file(tmp_path / "calib.yaml", cfg, skipped,
+                               command="porous-eos calibrate --preset draft")
+    header = [line[2:] for line in path.read_text().splitlines() if line.startswith("# ")]
+    assert "command: porous-eos calibrate --preset draft" in header
+    assert any(line.startswith("source: commit ") and "source fingerprint" in line
+               for line in header)
+    rows = [line for line in header if line.startswith("  fine ")]
+    assert len(rows) == len(skipped.evaluations) == n_skipped
+    material = load_config("draft", path).material
+    assert material.yield_stress == float(f"{skipped.best.params['yield_stress']:.6g}")
+
+
 def test_a_measured_curve_csv_states_its_units_and_solid_density(tmp_path):
     path = tmp_path / "sand.csv"
     path.write_text("# rhos_kg_m3 = 2600\ndensity_kg_m3,pressure_MPa,kind\n1600,0,reference\n"

@@ -19,7 +19,9 @@ Search, coarse to fine, in log space of the parameters (they span decades)
        point often lies; trust-region-reflective steps shrink there), on the coarse model. Its
        Jacobian is a forward difference of step :data:`FD_STEP` in ln p whose ``d`` trial points
        are evaluated in parallel (and, when the pool has at least d + 1 slots, speculatively
-       together with each new trial point, so an iteration costs one round of simulations);
+       together with each new trial point, so an iteration costs one round of simulations;
+       the Jacobian least_squares asks for at the point whose step ends the fit, and never
+       uses, is not simulated);
     3. the same local fit on the configured (fine) model, from the coarse optimum.
     The model at the starting parameters (the config's material) is evaluated on the fine model
     alongside the coarse grid, for the figure and the report.
@@ -70,6 +72,16 @@ LSQ_XTOL = 3.0e-4
 LSQ_FTOL = 1.0e-4
 LSQ_MAX_TRIALS = 15
 LSQ_METHOD = "dogbox"
+
+
+def step_ends_fit(x_old, x_new, lower, upper) -> bool:
+    """Whether least_squares' step test ends its fit at x_new, reached from x_old:
+    |dx| < xtol (xtol + |x_old|) (scipy's check_termination), with a margin for rounding.
+    A point on a bound is not judged: the solver moves it onto the bound exactly."""
+    x_old, x_new = np.asarray(x_old, float), np.asarray(x_new, float)
+    inside = bool(np.all((x_new > lower) & (x_new < upper)))
+    return inside and float(np.linalg.norm(x_new - x_old)) < \
+        0.999 * LSQ_XTOL * (LSQ_XTOL + float(np.linalg.norm(x_old)))
 
 
 # ---- parameters and stages -----------------------------------------------------------------------
@@ -247,11 +259,18 @@ class Calibration:
             points = [(stage, x)] + ([(stage, x + s) for s in steps(x)] if speculate else [])
             return self.evaluate(points)[0].residuals
 
+        last = {}
+
         def jacobian(x):
+            # least_squares asks for the Jacobian at each accepted point, also at the one whose
+            # step ends the fit, and never uses that one: a round of simulations for nothing
+            if last and step_ends_fit(last["x"], x, self.lower, self.upper):
+                return last["jacobian"]
             base = self.evaluate([(stage, x)])[0].residuals
             moved = self.evaluate([(stage, x + s) for s in steps(x)])
-            return np.column_stack([(ev.residuals - base) / s[i]
-                                    for i, (ev, s) in enumerate(zip(moved, steps(x)))])
+            last["x"], last["jacobian"] = np.array(x, float), np.column_stack(
+                [(ev.residuals - base) / s[i] for i, (ev, s) in enumerate(zip(moved, steps(x)))])
+            return last["jacobian"]
 
         x0 = np.clip(np.asarray(x0, float), self.lower, self.upper)
         fit = least_squares(residuals, x0, jac=jacobian, bounds=(self.lower, self.upper),
@@ -304,9 +323,25 @@ def _fmt_params(params: dict) -> str:
 
 # ---- output --------------------------------------------------------------------------------------
 
-def write_material_file(path, cfg, result: CalibrationResult) -> Path:
+def _source_line() -> str:
+    """The code that calibrated: the git commit of the package's checkout where there is one
+    (a dirty tree says so), and always the source fingerprint the study cache keys on."""
+    import subprocess
+
+    from .cache import source_fingerprint
+    root = Path(__file__).resolve().parents[2]
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty",
+                                 "--abbrev=12"], capture_output=True, text=True, timeout=10,
+                                check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = "not a git checkout"
+    return f"source: commit {commit}, source fingerprint {source_fingerprint()[:16]}"
+
+
+def write_material_file(path, cfg, result: CalibrationResult, command: str | None = None) -> Path:
     """The calibrated material section as YAML (``build --config`` takes it), with a comment
-    header: objective, evaluations, date."""
+    header: the command, the code, objective, every evaluation, date."""
     import yaml
 
     from .. import __version__
@@ -323,6 +358,8 @@ def write_material_file(path, cfg, result: CalibrationResult) -> Path:
     header = [
         f"porous-eos {__version__} calibrate, "
         f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}",
+        *([f"command: {command}"] if command else []),
+        _source_line(),
         f"against: {result.target.source}",
         f"  compared at {result.target.convention}",
         f"fitted: {', '.join(result.names)} (log space; bounds "
