@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 
@@ -25,6 +26,33 @@ def test_paper_preset_is_the_papers_setup():
     assert cfg.material.shear_modulus == 46.9e9
     assert cfg.material.yield_stress == 40e6
     assert cfg.material.hardening == 400e6
+
+
+def test_sjobo_preset_is_the_committed_calibration_on_its_mesh():
+    """The sjobo preset's sigma_y and beta are the committed calibration's (its provenance file),
+    fitted with the preset's own mesh, grains and friction; its peaks include SJOBO's measured
+    sound-speed densities, relative to the solid."""
+    from pathlib import Path
+
+    from porous_eos.validation.sjobo import load_sjobo
+    root = Path(__file__).resolve().parents[1]
+    provenance = root / "validation" / "results" / "calibration_paper" / "calib_mu0.2_paper.yaml"
+    text = provenance.read_text()
+    calibrated = yaml.safe_load(text)["material"]
+    cfg, paper = load_config("sjobo"), load_config("paper")
+    assert cfg.material.yield_stress == pytest.approx(calibrated["yield_stress"], rel=1e-6)
+    assert cfg.material.hardening == pytest.approx(calibrated["hardening"], rel=1e-6)
+    assert "(80 grains, h = L/40)" in text and cfg.mesh.elements_per_box == 40
+    assert cfg.packing == paper.packing and cfg.contact.friction == 0.2
+    assert cfg.simulation.unloading == paper.simulation.unloading
+    sjobo = load_sjobo()
+    speed = sjobo.sound_speed
+    measured = sorted(d for d, k in zip(speed.density, speed.kind) if k == "measured")
+    # the lowest is SJOBO's initial state, below the packing's initial density: no peak there
+    assert measured[0] == sjobo.initial_density
+    for density in measured[1:]:
+        relative = density * cfg.material.density / sjobo.solid_density
+        assert min(abs(np.asarray(cfg.simulation.rho_max) - relative)) < 0.1, density
 
 
 def test_precedence_defaults_preset_file_overrides(tmp_path):

@@ -1,0 +1,2 @@
+contact:
+  friction: 0.2
