@@ -247,6 +247,9 @@ def test_calibration_recovers_the_parameters_the_model_was_run_with():
     assert len(result.evaluations) <= 40
 
 
+_History = dataclasses.make_dataclass("History", ["density", "pressure"])
+
+
 class _AnalyticRunner:
     """A task runner whose "simulation" is a closed-form loading curve of sigma_y and beta:
     a calibration's search, without the FEM."""
@@ -268,8 +271,7 @@ class _AnalyticRunner:
         for task in tasks:
             material = task.config["material"]
             rho, p = self.curve(material["yield_stress"], material["hardening"])
-            results[task.name] = {"loading": dataclasses.make_dataclass(
-                "History", ["density", "pressure"])(rho, p)}
+            results[task.name] = {"loading": _History(rho, p)}
         self.simulated += len(tasks)
         return execute.Outcome(results=results, computed=len(tasks))
 
