@@ -5,8 +5,9 @@ The benchmarks import it as ``from stamp import stamp`` (a script's folder is on
 from __future__ import annotations
 
 import os
-import subprocess
 from datetime import datetime, timezone
+
+from porous_eos.studies.cache import source_commit
 
 
 def load() -> str:
@@ -16,10 +17,4 @@ def load() -> str:
 
 def stamp() -> str:
     """Date (UTC), commit and load average of this run."""
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, cwd=os.path.dirname(os.path.abspath(__file__)),
-                                check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = "unknown"
-    return f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, commit {commit}, {load()}"
+    return f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, commit {source_commit()}, {load()}"

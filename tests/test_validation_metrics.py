@@ -28,11 +28,22 @@ def _model_from_data(scale_p=1.0, scale_c=1.0, solid=2641.0):
                     solid_density=solid, initial_density=1674.0 * f, porosity=0.366)
 
 
+#: SJOBO's own first loading slope against its c at rho0: sqrt(4.577 MPa / 65.5 kg/m^3) / 265.2
+VIRGIN_MISMATCH = np.sqrt(4.577e6 / (1739.5 - 1674.0)) / 265.2 - 1.0
+
+
 @pytest.mark.parametrize("solid", [2641.0, 2650.0])
 def test_model_equal_to_data_has_zero_error_on_the_relative_convention(solid):
     m = compare(_model_from_data(solid=solid))
     assert m["loading_rms_rel_error"] == pytest.approx(0.0, abs=1e-12)
-    assert all(abs(v) < 1e-12 for v in m["sound_speed_rel_error"].values())
+    speed = dict(m["sound_speed_rel_error"])
+    # at rho0 the model's c is its loading's first slope, which SJOBO's value is to 0.3 %; the
+    # model's densities are SJOBO's x f, so its slope dP/drho is SJOBO's / f
+    f = solid / 2641.0
+    assert speed.pop("1674.0") == pytest.approx((1 + VIRGIN_MISMATCH) / np.sqrt(f) - 1,
+                                                abs=1e-12)
+    assert abs(VIRGIN_MISMATCH) < 0.004
+    assert all(abs(v) < 1e-12 for v in speed.values())
     assert set(m["loading_rel_error"]) == {"1739.5", "1873.8", "1997.0", "2143.8", "2250.0"}
 
 
@@ -41,7 +52,10 @@ def test_known_pressure_and_speed_offsets_are_recovered():
     assert m["loading_rms_rel_error"] == pytest.approx(0.1)
     for v in m["loading_rel_error"].values():
         assert v == pytest.approx(0.1)
-    for v in m["sound_speed_rel_error"].values():
+    speed = dict(m["sound_speed_rel_error"])
+    # the virgin c is the loading's slope: it follows P (as its square root), not the branches
+    assert speed.pop("1674.0") == pytest.approx(np.sqrt(1.1) * (1 + VIRGIN_MISMATCH) - 1)
+    for v in speed.values():
         assert v == pytest.approx(-0.2)
 
 
@@ -73,8 +87,30 @@ def test_outside_model_range_is_null_never_extrapolated():
     model.rho_max = model.rho_max[3:]
     model.sound_speed = model.sound_speed[3:]
     m = compare(model)
-    assert m["sound_speed_rel_error"]["1674.0"] is None
+    assert m["sound_speed_rel_error"]["1745.6"] is None
+    assert m["sound_speed_rel_error"]["2086.3"] is None
     assert m["sound_speed_rel_error"]["2300.0"] == pytest.approx(0.0, abs=1e-12)
+    # a loading that starts above the first measured loading density has no slope from rho0
+    model.loading_density = model.loading_density[2:]
+    model.loading_pressure = model.loading_pressure[2:]
+    assert compare(model)["sound_speed_rel_error"]["1674.0"] is None
+
+
+def test_the_virgin_sound_speed_is_the_loading_s_first_slope():
+    """A model loading P = k (rho - rho0)^2 from its own rho0 = 1689: c0 = sqrt(P(rho1) /
+    (rho1 - rho0)) through the first measured loading density (1739.5 x 2650/2641), whatever
+    its branches say."""
+    rho0, k = 1689.0, 2000.0
+    density = np.linspace(rho0, 2300.0, 400)
+    model = ModelEos(loading_density=density, loading_pressure=k * (density - rho0) ** 2,
+                     rho_max=np.array([1800.0, 2300.0]), sound_speed=np.array([900.0, 2300.0]),
+                     solid_density=2650.0, initial_density=rho0, porosity=0.36)
+    m = compare(model)
+    rho1 = 1739.5 * 2650.0 / 2641.0
+    c0 = np.sqrt(k * (rho1 - rho0))
+    assert m["sound_speed_initial"]["model_m_s"] == pytest.approx(c0, rel=1e-4)
+    assert m["sound_speed_initial"]["through_density_kg_m3"] == pytest.approx(rho1)
+    assert m["sound_speed_rel_error"]["1674.0"] == pytest.approx(c0 / 265.2 - 1, rel=1e-3)
 
 
 def test_report_files(tmp_path):
@@ -103,7 +139,8 @@ def test_the_model_uncertainty_stands_beside_each_error(tmp_path):
     meas = d.sound_speed.where("measured")
     for (key, v), c in zip(m["sound_speed_model_uncertainty"].items(),
                            d.sound_speed.value[meas]):
-        assert v == pytest.approx(40.0 / c)
+        # the virgin c is sqrt(P): half the loading's 5 %
+        assert v == pytest.approx(0.025 if key == "1674.0" else 40.0 / c)
     assert compare(_model_from_data())["loading_model_uncertainty"] is None
     write_report(model, tmp_path)
     assert (tmp_path / "loading.png").stat().st_size > 0

@@ -46,6 +46,21 @@ def source_fingerprint() -> str:
     return h.hexdigest()
 
 
+def source_commit() -> str:
+    """The git commit of the package's checkout (``git describe``; a dirty tree says so), or
+    "not a git checkout" for an installed package: what a result names as its code, beside the
+    fingerprint."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[2]
+    try:
+        return subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty",
+                               "--abbrev=12"], capture_output=True, text=True, timeout=10,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "not a git checkout"
+
+
 def task_key(kind: str, config: dict) -> str:
     """Hash of the task kind, the package version and source, and the result-relevant config."""
     from .. import __version__

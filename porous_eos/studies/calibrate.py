@@ -324,19 +324,10 @@ def _fmt_params(params: dict) -> str:
 # ---- output --------------------------------------------------------------------------------------
 
 def _source_line() -> str:
-    """The code that calibrated: the git commit of the package's checkout where there is one
-    (a dirty tree says so), and always the source fingerprint the study cache keys on."""
-    import subprocess
-
-    from .cache import source_fingerprint
-    root = Path(__file__).resolve().parents[2]
-    try:
-        commit = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty",
-                                 "--abbrev=12"], capture_output=True, text=True, timeout=10,
-                                check=True).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = "not a git checkout"
-    return f"source: commit {commit}, source fingerprint {source_fingerprint()[:16]}"
+    """The code that calibrated: the git commit where there is one, and always the source
+    fingerprint the study cache keys on."""
+    from .cache import source_commit, source_fingerprint
+    return f"source: commit {source_commit()}, source fingerprint {source_fingerprint()[:16]}"
 
 
 def write_material_file(path, cfg, result: CalibrationResult, command: str | None = None) -> Path:

@@ -7,6 +7,15 @@ The paper calibrates on SJOBO's loading curve (its Fig. 5) and validates on SJOB
 * ``loading_rms_rel_error``: the RMS of those over the measured range, 1739.5-2250 kg/m^3;
 * ``sound_speed_rel_error``: (c_model - c_sjobo) / c_sjobo at each *measured* sound-speed point.
 
+The sound speed at the initial density (SJOBO: 265 m/s at 1674 kg/m^3) is the virgin material's:
+no compaction has happened, so its unloading is its loading. SJOBO's value is the slope of its
+own first loading segment, c0^2 = P(1739.5) / (1739.5 - 1674), to 0.3 %, and that is what a
+hydrocode's compaction EOS uses until the first compaction. The model's value is the same slope
+of its own loading curve, from its initial density (P = 0) to the first measured loading
+density (``sound_speed_initial``). An unloading branch from just above the initial density
+measures something else: the RVE at rest with almost no contact force, whose Hertzian contact
+stiffness (and so c) goes to zero with the force.
+
 Extrapolated points (the AUTODYN polynomial above 100 MPa, the linear sound-speed extrapolation,
 the granite values) carry weight 0: they are reported in ``*_extrapolated`` entries, never mixed
 into the headline numbers.
@@ -126,6 +135,24 @@ def _rel_errors(model_value_at, points: Points, rho_model):
             points.value != 0, points.value, 1.0), np.nan)
 
 
+def initial_sound_speed(model: ModelEos, through_density: float) -> float:
+    """m/s: the slope of the model's loading from its initial density (P = 0) to
+    ``through_density``, c0^2 = P / (rho - rho0); NaN where the loading does not reach it."""
+    pressure = float(_interp_or_nan(through_density, model.loading_density,
+                                    model.loading_pressure))
+    if not through_density > model.initial_density or not pressure >= 0:
+        return float("nan")
+    return float(np.sqrt(pressure / (through_density - model.initial_density)))
+
+
+def _virgin_point(data: Sjobo) -> tuple[np.ndarray, float]:
+    """The measured sound-speed point at SJOBO's initial density (a mask), and the first
+    measured loading density, through which its slope is taken."""
+    sp, lp = data.sound_speed, data.loading
+    virgin = sp.where("measured") & (sp.density == data.initial_density)
+    return virgin, float(lp.density[lp.where("measured")].min())
+
+
 def _keyed(density, values):
     return {f"{d:.1f}": (None if not np.isfinite(v) else float(v)) for d, v in zip(density, values)}
 
@@ -166,6 +193,16 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
         sp = data.sound_speed
         meas = sp.where("measured")
         errors = _rel_errors(speed_at, sp, sp.density * factor)
+        virgin, through = _virgin_point(data)
+        c0 = initial_sound_speed(model, through * factor)
+        errors = np.where(virgin, c0 / sp.value - 1.0, errors)
+        out[f"sound_speed_initial{convention}"] = {
+            "density_kg_m3": float(model.initial_density),
+            "through_density_kg_m3": through * factor,
+            "model_m_s": c0 if np.isfinite(c0) else None,
+            "method": "slope of the loading from the initial density (P = 0) through the "
+                      "first measured loading density, c0^2 = P / (rho - rho0), as SJOBO's "
+                      "own value is (to 0.3 %)"}
         out[f"sound_speed_rel_error{convention}"] = _keyed(sp.density[meas], errors[meas])
         out[f"sound_speed_rel_error_extrapolated{convention}"] = _keyed(sp.density[~meas],
                                                                         errors[~meas])
@@ -206,6 +243,17 @@ def _add_uncertainty(out: dict, model: ModelEos, data: Sjobo, to_model: float) -
         out[f"{name}_model_uncertainty_by_source"] = {
             source: relative(bands[name]) for source, bands in model.uncertainty_parts.items()
             if name in bands}
+    # the virgin sound speed is the loading's slope: half the loading's relative uncertainty
+    # at the density it is taken through (c0 ~ sqrt(P))
+    virgin, through = _virgin_point(data)
+    pairs = [(out["loading_model_uncertainty"], out["sound_speed_model_uncertainty"])]
+    pairs += [(out["loading_model_uncertainty_by_source"].get(source), speed)
+              for source, speed in out["sound_speed_model_uncertainty_by_source"].items()]
+    for key in (f"{d:.1f}" for d in data.sound_speed.density[virgin]):
+        for loading, speed in pairs:
+            if loading is not None and speed is not None:
+                value = loading.get(f"{through:.1f}")
+                speed[key] = None if value is None else 0.5 * value
 
 
 def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
@@ -265,6 +313,10 @@ def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[
                         model.sound_speed + model.sound_speed_uncertainty, color="C0",
                         alpha=0.2, label="model uncertainty (" +
                                          " + ".join(model.uncertainty_sources) + ")")
+    c0 = initial_sound_speed(model, _virgin_point(data)[1] * to_model)
+    if np.isfinite(c0):
+        ax.plot([model.initial_density], [c0], "D", color="C0", mfc="none", ms=7,
+                label="c at ρ0: the loading's first slope")
     if model.sound_speed_tangent is not None:
         ax.plot(model.rho_max, model.sound_speed_tangent, "x", color="C3", ms=8,
                 label="c from the RVE's static tangent at rest")
