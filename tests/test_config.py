@@ -55,6 +55,22 @@ def test_sjobo_preset_is_the_committed_calibration_on_its_mesh():
         assert min(abs(np.asarray(cfg.simulation.rho_max) - relative)) < 0.1, density
 
 
+def test_a_preset_on_a_base_is_the_base_with_its_own_keys_over_it(monkeypatch):
+    """sjobo says only what it changes of paper; a preset naming itself through its bases is
+    one error line."""
+    from porous_eos.config import files
+    sjobo, paper = load_config("sjobo"), load_config("paper")
+    assert "packing" not in files._package_yaml("sjobo.yaml")
+    assert sjobo.packing == paper.packing and sjobo.mesh == paper.mesh
+    assert sjobo.simulation.unloading == paper.simulation.unloading
+    assert sjobo.simulation.rho_max != paper.simulation.rho_max
+    assert sjobo.material.yield_stress != paper.material.yield_stress
+    cyclic = {"paper.yaml": {"base": "sjobo"}, "sjobo.yaml": {"base": "paper"}}
+    monkeypatch.setattr(files, "_package_yaml", lambda name: dict(cyclic[name]))
+    with pytest.raises(ConfigError, match=r"'sjobo' is its own base \(sjobo -> paper -> sjobo\)"):
+        files.preset_dict("sjobo")
+
+
 def test_precedence_defaults_preset_file_overrides(tmp_path):
     user = tmp_path / "u.yaml"
     user.write_text("packing:\n  grains: 33\n  seed: 7\n")

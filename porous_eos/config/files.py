@@ -86,10 +86,16 @@ def default_dict() -> dict:
     return out
 
 
-def preset_dict(name: str) -> dict:
+def preset_dict(name: str, _seen: tuple = ()) -> dict:
+    """A preset's sections. A preset may name another as its ``base:`` (what it changes is
+    then all it says): the base's sections, then its own over them."""
     if name not in PRESETS:
         raise ConfigError(f"preset: {name!r} is not a preset; allowed: {', '.join(PRESETS)}")
-    return _package_yaml(f"{name}.yaml")
+    if name in _seen:
+        raise ConfigError(f"preset: {name!r} is its own base ({' -> '.join(_seen + (name,))})")
+    data = _package_yaml(f"{name}.yaml")
+    base = data.pop("base", None)
+    return merge(preset_dict(base, _seen + (name,)), data) if base is not None else data
 
 
 def read_config_file(path: str | Path) -> dict:
