@@ -86,11 +86,12 @@ def validate_cmd(eos_file, against, out_dir):
     check_output_folder(out_dir)
     metrics = write_report(model_from_eos_file(eos_file), Path(out_dir))
     rms = metrics["loading_rms_rel_error"]
-    c_err = [v for v in metrics["sound_speed_rel_error"].values() if v is not None]
+    c_err = [f"{_pct(v)} at {float(d):.0f}" for d, v in metrics["sound_speed_rel_error"].items()
+             if v is not None]
     click.echo(f"{against}: loading RMS relative error {_pct(rms)} over "
                f"{metrics['loading_rms_range_kg_m3'][0]:g}-{metrics['loading_rms_range_kg_m3'][1]:g}"
                f" kg/m^3 (density relative to solid); sound speed relative errors "
-               f"{', '.join(_pct(v) for v in c_err) or 'none in the model range'} -> {out_dir}")
+               f"{', '.join(c_err) or 'none in the model range'} kg/m^3 -> {out_dir}")
 
 
 def _pct(value):
