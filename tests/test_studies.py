@@ -432,6 +432,35 @@ def test_add_spread_moves_a_studys_spread_into_a_build_of_the_same_model(tmp_pat
             rel=1e-4)
 
 
+def test_add_spread_relative_moves_the_spread_as_a_fraction_of_the_values(tmp_path):
+    """A study whose spread is 4 % of its values gives, with --relative, 4 % of the build's own
+    values at every density (a build of another material: its pressures are not the study's),
+    where the absolute transfer gives 4 % of the study's pressure at equal density."""
+    cfg = load_config("draft")
+    study = _synthetic_eos_file(tmp_path / "study.h5", cfg, 1660.0, spread=0.04,
+                                study_seeds=range(1, 10))
+    build = _synthetic_eos_file(tmp_path / "build.h5", cfg, 1640.0)
+    done = CliRunner().invoke(cli, ["add-spread", str(tmp_path / "build.h5"), "--realizations",
+                                    str(tmp_path / "study.h5"), "--relative", "--out",
+                                    str(tmp_path / "rel.h5")])
+    assert done.exit_code == 0, done.output
+    got = read_eos_file(tmp_path / "rel.h5").tables.spread
+    np.testing.assert_allclose(got["loading"], 0.04 * np.abs(build.loading_pressure),
+                               rtol=1e-9, atol=1e-12 * build.loading_pressure.max())
+    np.testing.assert_allclose(got["sound_speed"], 0.04 * np.abs(build.c_curve_c), rtol=1e-9)
+    surface = np.abs(build.surface_pressure)
+    positive = got["unloading"] > 0
+    assert positive.mean() > 0.5
+    np.testing.assert_allclose(got["unloading"][positive], 0.04 * surface[positive], rtol=1e-9)
+    # the two transfers differ where the build's curve is not the study's
+    inside = build.loading_density > study.loading_density[0] + 50.0
+    absolute = np.interp(build.loading_density[inside], study.loading_density,
+                         study.spread["loading"])
+    assert not np.allclose(got["loading"][inside], absolute, rtol=1e-3)
+    with h5py.File(tmp_path / "rel.h5", "r") as f:
+        assert "as a fraction of the values" in f["table/loading/spread"].attrs["source"]
+
+
 def test_add_spread_refuses_a_study_of_another_model_in_one_line(tmp_path):
     cfg = load_config("draft")
     _synthetic_eos_file(tmp_path / "study.h5", load_config("standard"), 1660.0, spread=0.04,

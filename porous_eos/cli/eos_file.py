@@ -135,12 +135,17 @@ def hugoniot_cmd(eos_file, out_dir, points):
               help="A config key (dotted, e.g. simulation.unloading.top_drift_tolerance) in "
               "which the two may differ because it does not change the spread; recorded in "
               "the spread's source attribute. Repeatable.")
-def add_spread_cmd(eos_file, study_file, out, ignore):
+@click.option("--relative", is_flag=True,
+              help="Move the spread as a fraction of the values (spread / mean at equal "
+              "density, times this file's values) instead of in Pa and m/s: for a build of "
+              "another material than the study's.")
+def add_spread_cmd(eos_file, study_file, out, ignore, relative):
     """Give EOS_FILE the realization spread of a study of the same model (/table/*/spread):
     validate and export then state both the discretization error and the spread."""
     from ..studies.spread_transfer import add_realization_spread
 
-    done = add_realization_spread(eos_file, study_file, out, ignore=tuple(ignore))
+    done = add_realization_spread(eos_file, study_file, out, ignore=tuple(ignore),
+                                  relative=relative)
     for key, mine, theirs in done["ignored"]:
         click.echo(f"add-spread: ignoring {key}: {mine!r} in {eos_file}, {theirs!r} in "
                    f"{study_file} (--ignore)")

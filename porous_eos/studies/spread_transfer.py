@@ -14,6 +14,11 @@ with a positive value, times the file's own value: a shift of the initial densit
 foot of the curve, not a fixed number of Pa. The unloading surface takes the study's spread at
 the nearest point of the study's (rho_max, rho) grid.
 
+With ``relative`` (``add-spread --relative``) the spread moves as a fraction of the value
+instead, spread / mean at equal density times the file's own value everywhere: for a build
+whose material differs from the study's (other sigma_y, beta or friction, named by
+``--ignore``), where the packing's scatter scales with the pressure level, not a number of Pa.
+
 Only a study of the same model transfers: the two configs may differ in what a realization
 study sets itself (``packing.seed``, the common peaks ``simulation.rho_max``) and in what does
 not change a number (threads, processes, caches, checkpoint interval); anything else is one
@@ -68,37 +73,52 @@ def config_difference(file_config: str, study_config: str) -> list[tuple[str, ob
             if key not in MAY_DIFFER and a.get(key) != b.get(key)]
 
 
-def _on_grid(x, values, x_study, spread_study, mean_study) -> np.ndarray:
+def _on_grid(x, values, x_study, spread_study, mean_study, relative=False) -> np.ndarray:
     """The study's spread at the file's points x (module doc): absolute inside the study's
-    range, relative outside it (at the study's nearest point with a positive mean)."""
+    range (relative with ``relative``), relative outside it (at the study's nearest point with
+    a positive mean)."""
     x, values = np.asarray(x, float), np.asarray(values, float)
     inside = np.interp(x, x_study, spread_study)
     positive = np.flatnonzero(np.asarray(mean_study) > 0)
     if len(positive) == 0:
         return inside
+    if relative:
+        # spread / mean where the mean is positive, then onto the file's densities
+        keep = np.asarray(mean_study) > 0
+        ratio = np.asarray(spread_study)[keep] / np.asarray(mean_study)[keep]
+        return np.interp(x, np.asarray(x_study)[keep], ratio) * np.abs(values)
     lo, hi = positive[0], positive[-1]
     rel_lo, rel_hi = spread_study[lo] / mean_study[lo], spread_study[hi] / mean_study[hi]
     out = np.where(x < x_study[0], rel_lo * np.abs(values), inside)
     return np.where(x > x_study[-1], rel_hi * np.abs(values), out)
 
 
-def _nearest_on_surface(study, rho_max, rho) -> np.ndarray:
-    """The study's unloading-surface spread at the file's grid, nearest study grid point."""
+def _nearest_on_surface(study, rho_max, rho, values=None) -> np.ndarray:
+    """The study's unloading-surface spread at the file's grid, nearest study grid point; with
+    the file's surface ``values``, as that point's fraction of the study's surface times them
+    (0 where the study's surface is 0)."""
     i = np.abs(np.asarray(rho_max)[:, None] - study.surface_rho_max[None, :]).argmin(axis=1)
     j = np.abs(np.asarray(rho)[:, None] - study.surface_density[None, :]).argmin(axis=1)
-    return study.spread["unloading"][np.ix_(i, j)]
+    spread = study.spread["unloading"][np.ix_(i, j)]
+    if values is None:
+        return spread
+    mean = np.abs(np.asarray(study.surface_pressure)[np.ix_(i, j)])
+    ratio = np.divide(spread, mean, out=np.zeros_like(spread, dtype=float), where=mean > 0)
+    return ratio * np.abs(np.asarray(values, float))
 
 
-def transferred_spread(tables, study) -> dict:
-    """The spread of ``study`` (an EosTables with ``spread``) on the grids of ``tables``."""
+def transferred_spread(tables, study, relative: bool = False) -> dict:
+    """The spread of ``study`` (an EosTables with ``spread``) on the grids of ``tables``: in
+    Pa (m/s) at equal density, or with ``relative`` as a fraction of the values."""
     return {
         "loading": _on_grid(tables.loading_density, tables.loading_pressure,
                             study.loading_density, study.spread["loading"],
-                            study.loading_pressure),
+                            study.loading_pressure, relative),
         "sound_speed": _on_grid(tables.c_curve_density, tables.c_curve_c,
                                 study.c_curve_density, study.spread["sound_speed"],
-                                study.c_curve_c),
-        "unloading": _nearest_on_surface(study, tables.surface_rho_max, tables.surface_density),
+                                study.c_curve_c, relative),
+        "unloading": _nearest_on_surface(study, tables.surface_rho_max, tables.surface_density,
+                                         tables.surface_pressure if relative else None),
     }
 
 
@@ -121,10 +141,12 @@ def _study_of(path: Path):
     return eos.tables, len(seeds), seeds, eos.config_text
 
 
-def add_realization_spread(eos_path, study_path, out_path=None, ignore=()) -> dict:
+def add_realization_spread(eos_path, study_path, out_path=None, ignore=(),
+                           relative: bool = False) -> dict:
     """Write ``study_path``'s spread into a copy of ``eos_path`` at ``out_path`` (default: in
     place), atomically. ``ignore``: config keys the caller knows not to change the spread
-    (they are named in the datasets' ``source``). Returns the figures of the summary line."""
+    (they are named in the datasets' ``source``); ``relative``: move it as a fraction of the
+    values (module doc). Returns the figures of the summary line."""
     from ..table import read_eos_file
 
     eos_path, study_path = Path(eos_path), Path(study_path)
@@ -143,11 +165,12 @@ def add_realization_spread(eos_path, study_path, out_path=None, ignore=()) -> di
                         "--ignore KEY for a key you know does not change it)")
     source = (f"{study_path.name}: porous-eos study realizations, {n} realizations (seeds "
               f"{seeds[0]}..{seeds[-1]}), moved to this file's densities "
-              "(porous_eos.studies.spread_transfer)")
+              + ("as a fraction of the values " if relative else "")
+              + "(porous_eos.studies.spread_transfer)")
     if ignored:
         source += "; config differences ignored: " + ", ".join(
             f"{key} {mine!r} here, {theirs!r} there" for key, mine, theirs in ignored)
-    spread = transferred_spread(eos.tables, study)
+    spread = transferred_spread(eos.tables, study, relative)
     with atomic_path(out_path) as tmp:
         shutil.copyfile(eos_path, tmp)
         with h5py.File(tmp, "r+") as f:
