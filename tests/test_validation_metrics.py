@@ -69,7 +69,7 @@ def test_the_tangent_s_sound_speed_is_compared_beside_the_stairs():
     model.sound_speed_tangent[0] = np.nan
     m = compare(model)
     tangent = m["sound_speed_tangent_rel_error"]
-    assert tangent["1674.0"] is None                 # its only neighbour below is NaN
+    assert tangent["1674.0"] is None                 # the tangent says nothing at rho0
     for key, value in tangent.items():
         if value is not None:
             assert value == pytest.approx(0.8 * 1.05 - 1.0)
@@ -83,17 +83,28 @@ def test_absolute_convention_differs_when_solid_densities_differ():
 
 
 def test_outside_model_range_is_null_never_extrapolated():
+    """Above the densest branch there is no model c; between the initial density (the virgin c)
+    and the first branch it is interpolated, as between two branches; without a loading that
+    reaches the first measured density there is no virgin c, and nothing below the first
+    branch."""
     model = _model_from_data()
-    model.rho_max = model.rho_max[3:]
-    model.sound_speed = model.sound_speed[3:]
+    model.rho_max = model.rho_max[3:5]             # branches at 2146.8 and 2300 only
+    model.sound_speed = model.sound_speed[3:5]
     m = compare(model)
-    assert m["sound_speed_rel_error"]["1745.6"] is None
-    assert m["sound_speed_rel_error"]["2086.3"] is None
+    assert m["sound_speed_rel_error_extrapolated"]["2572.0"] is None
+    c0 = np.sqrt(4.577e6 / 65.5)
+    for rho, measured in ((1745.6, 852.1), (2086.3, 1721.7)):
+        w = (rho - 1674.0) / (2146.8 - 1674.0)
+        expected = (1 - w) * c0 + w * 1875.5
+        assert m["sound_speed_rel_error"][f"{rho:.1f}"] == pytest.approx(expected / measured - 1,
+                                                                      rel=1e-9)
     assert m["sound_speed_rel_error"]["2300.0"] == pytest.approx(0.0, abs=1e-12)
     # a loading that starts above the first measured loading density has no slope from rho0
     model.loading_density = model.loading_density[2:]
     model.loading_pressure = model.loading_pressure[2:]
-    assert compare(model)["sound_speed_rel_error"]["1674.0"] is None
+    m = compare(model)
+    for rho in ("1674.0", "1745.6", "2086.3"):
+        assert m["sound_speed_rel_error"][rho] is None
 
 
 def test_the_virgin_sound_speed_is_the_loading_s_first_slope():

@@ -14,7 +14,9 @@ hydrocode's compaction EOS uses until the first compaction. The model's value is
 of its own loading curve, from its initial density (P = 0) to the first measured loading
 density (``sound_speed_initial``). An unloading branch from just above the initial density
 measures something else: the RVE at rest with almost no contact force, whose Hertzian contact
-stiffness (and so c) goes to zero with the force.
+stiffness (and so c) goes to zero with the force. The model's c(rho_max) curve therefore starts
+at (rho0, c0): a measured point between rho0 and the lowest branch is interpolated between them,
+as between two branches (never extrapolated beyond the densest branch).
 
 Extrapolated points (the AUTODYN polynomial above 100 MPa, the linear sound-speed extrapolation,
 the granite values) carry weight 0: they are reported in ``*_extrapolated`` entries, never mixed
@@ -145,6 +147,17 @@ def initial_sound_speed(model: ModelEos, through_density: float) -> float:
     return float(np.sqrt(pressure / (through_density - model.initial_density)))
 
 
+def _from_rho0(rho0: float, rho_max, values, at_rho0: float):
+    """(rho_max, values) of a c(rho_max) curve that starts at the initial density with
+    ``at_rho0`` (the virgin c, or its band): the curve between rho0 and the first branch is
+    then an interpolation, as between two branches. Unchanged where ``at_rho0`` is not finite
+    or a branch starts at rho0."""
+    rho_max, values = np.asarray(rho_max, float), np.asarray(values, float)
+    if not np.isfinite(at_rho0) or len(rho_max) == 0 or rho_max[0] <= rho0:
+        return rho_max, values
+    return np.concatenate([[rho0], rho_max]), np.concatenate([[at_rho0], values])
+
+
 def _virgin_point(data: Sjobo) -> tuple[np.ndarray, float]:
     """The measured sound-speed point at SJOBO's initial density (a mask), and the first
     measured loading density, through which its slope is taken."""
@@ -164,9 +177,6 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
 
     def pressure_at(rho):
         return _interp_or_nan(rho, model.loading_density, model.loading_pressure)
-
-    def speed_at(rho):
-        return _interp_or_nan(rho, model.rho_max, model.sound_speed)
 
     out: dict = {
         "density_convention": (
@@ -192,9 +202,10 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
             float(np.sqrt(np.mean(finite ** 2))) if len(finite) == meas.sum() else None)
         sp = data.sound_speed
         meas = sp.where("measured")
-        errors = _rel_errors(speed_at, sp, sp.density * factor)
         virgin, through = _virgin_point(data)
         c0 = initial_sound_speed(model, through * factor)
+        speed = _from_rho0(model.initial_density, model.rho_max, model.sound_speed, c0)
+        errors = _rel_errors(lambda rho: _interp_or_nan(rho, *speed), sp, sp.density * factor)
         errors = np.where(virgin, c0 / sp.value - 1.0, errors)
         out[f"sound_speed_initial{convention}"] = {
             "density_kg_m3": float(model.initial_density),
@@ -208,9 +219,11 @@ def compare(model: ModelEos, data: Sjobo | None = None) -> dict:
                                                                         errors[~meas])
         if model.sound_speed_tangent is not None:
             ok = np.isfinite(model.sound_speed_tangent)
-            errors = _rel_errors(lambda rho: _interp_or_nan(rho, model.rho_max[ok],
-                                                            model.sound_speed_tangent[ok]),
-                                 sp, sp.density * factor)
+            tangent = _from_rho0(model.initial_density, model.rho_max[ok],
+                                 model.sound_speed_tangent[ok], c0)
+            errors = _rel_errors(lambda rho: _interp_or_nan(rho, *tangent), sp,
+                                 sp.density * factor)
+            errors = np.where(virgin, np.nan, errors)   # the tangent says nothing at rho0
             out[f"sound_speed_tangent_rel_error{convention}"] = _keyed(sp.density[meas],
                                                                        errors[meas])
     _add_uncertainty(out, model, data, to_model)
@@ -226,34 +239,48 @@ def _add_uncertainty(out: dict, model: ModelEos, data: Sjobo, to_model: float) -
     sources combined (``*_model_uncertainty``) and each one alone (``*_model_uncertainty_by_
     source``)."""
     out["model_uncertainty_sources"] = list(model.uncertainty_sources)
-    for name, band, x, y, points in (
-            ("loading", model.loading_uncertainty, model.loading_density,
-             model.loading_pressure, data.loading),
-            ("sound_speed", model.sound_speed_uncertainty, model.rho_max, model.sound_speed,
-             data.sound_speed)):
+    virgin, through = _virgin_point(data)
+    through *= to_model
+    c0 = initial_sound_speed(model, through)
+
+    def c0_band(loading_band):
+        # c0 ~ sqrt(P): half the loading's relative band at the density it is taken through
+        if loading_band is None:
+            return np.nan
+        return 0.5 * c0 * float(_interp_or_nan(through, model.loading_density, loading_band)
+                                / _interp_or_nan(through, model.loading_density,
+                                                 model.loading_pressure))
+
+    parts = model.uncertainty_parts
+    for name, points in (("loading", data.loading), ("sound_speed", data.sound_speed)):
         meas = points.where("measured")
         rho = points.density[meas] * to_model
+        if name == "loading":
+            x, y = model.loading_density, model.loading_pressure
 
-        def relative(values):
+            def on_curve(band, loading_band):
+                return band
+        else:
+            x, y = _from_rho0(model.initial_density, model.rho_max, model.sound_speed, c0)
+
+            def on_curve(band, loading_band):
+                return _from_rho0(model.initial_density, model.rho_max, band,
+                                  c0_band(loading_band) if np.isfinite(c0) else np.nan)[1]
+
+        def relative(band, loading_band):
             with np.errstate(divide="ignore", invalid="ignore"):
-                return _keyed(points.density[meas],
-                              _interp_or_nan(rho, x, values) / _interp_or_nan(rho, x, y))
+                values = (_interp_or_nan(rho, x, on_curve(band, loading_band))
+                          / _interp_or_nan(rho, x, y))
+            if name == "sound_speed":   # the virgin point: c0's own band
+                values = np.where(virgin[meas], c0_band(loading_band) / c0, values)
+            return _keyed(points.density[meas], values)
 
-        out[f"{name}_model_uncertainty"] = None if band is None else relative(band)
+        band = getattr(model, f"{name}_uncertainty")
+        out[f"{name}_model_uncertainty"] = (None if band is None else
+                                            relative(band, model.loading_uncertainty))
         out[f"{name}_model_uncertainty_by_source"] = {
-            source: relative(bands[name]) for source, bands in model.uncertainty_parts.items()
-            if name in bands}
-    # the virgin sound speed is the loading's slope: half the loading's relative uncertainty
-    # at the density it is taken through (c0 ~ sqrt(P))
-    virgin, through = _virgin_point(data)
-    pairs = [(out["loading_model_uncertainty"], out["sound_speed_model_uncertainty"])]
-    pairs += [(out["loading_model_uncertainty_by_source"].get(source), speed)
-              for source, speed in out["sound_speed_model_uncertainty_by_source"].items()]
-    for key in (f"{d:.1f}" for d in data.sound_speed.density[virgin]):
-        for loading, speed in pairs:
-            if loading is not None and speed is not None:
-                value = loading.get(f"{through:.1f}")
-                speed[key] = None if value is None else 0.5 * value
+            source: relative(bands[name], bands.get("loading"))
+            for source, bands in parts.items() if name in bands}
 
 
 def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
