@@ -312,12 +312,12 @@ def _attr(name, value):
 @pytest.mark.parametrize("edit, expected", [
     (_attr("solid_density", 1600.0), "'RHO_TMD MUST BE GREATER THAN INITIAL DENSITY': RHO_TMD "
                                      "= 1600 kg/m^3"),
-    (_attr("bulk_modulus", 2650.0 * 2000.0 ** 2), "starter check RHOMAX_PLASTIC: the "
-                                                  "compaction curve"),
-    (_rho_zero({2: 2140.0}), "'Cunload FUNCTION SHOULD BE MONOTONIC': c = 954.9"),
+    # a solid this soft leaves the curve far above its line: no meeting near the table
+    (_attr("bulk_modulus", 2650.0 * 2000.0 ** 2), "the compaction curve ends its simulated "
+                                                  "range at 2820.03 kg/m^3 1.18e+09 Pa above "
+                                                  "the solid line"),
     (_concave, "'GAMMA(RHO) MUST BE POSITIVE': the branch rho_max = 2257.38 kg/m^3 fits "
                "gamma = -"),
-    (_rho_zero({2: 2050.0}), "/FUNCT abscissa: c(lambda) has abscissa 2061.1 after 2062.26"),
 ])
 def test_a_table_failing_a_starter_check_is_refused_in_one_line(tmp_path, edit, expected):
     bad = _bad_copy(tmp_path, edit)
@@ -327,6 +327,64 @@ def test_a_table_failing_a_starter_check_is_refused_in_one_line(tmp_path, edit, 
     assert res.exit_code == 2, res.output
     assert res.output.strip().count("\n") == 0 and expected in res.output, res.output
     assert not (tmp_path / "deck").exists() or list((tmp_path / "deck").iterdir()) == []
+
+
+@pytest.mark.parametrize("rho_zero", [2140.0, 2050.0])
+def test_a_branch_whose_secant_c_would_fall_gets_its_lambda_raised(tmp_path, tables, rho_zero):
+    """Branch 2's zero-pressure density moved up (a steeper secant than branch 3's) or down
+    (below branch 1's lambda): the starter needs c(lambda) non-decreasing with increasing
+    lambda, so the next branch's lambda is raised until its c is the previous one's; the deck is
+    written, c(lambda) and lambda increase, and the raised branch says its lambda."""
+    fn = law133_functions(read_tables(_bad_copy(tmp_path, _rho_zero({2: rho_zero}))))
+    check_functions(fn)
+    assert np.all(np.diff(fn.c_lam) > 0) and np.all(np.diff(fn.c_value) >= 0)
+    secants = [b.c_secant for b in fn.branches]
+    assert np.all(np.diff(secants) >= 0)
+    raised = [b for b in fn.branches if b.lam > b.rho_zero]
+    assert raised, "no lambda was raised"
+    for b in raised:
+        # raised to exactly the previous branch's c (or by LAMBDA_MARGIN, as before)
+        k = fn.branches.index(b)
+        assert k > 0 and (b.c_secant == pytest.approx(fn.branches[k - 1].c_secant, rel=1e-8)
+                          or b.rho_max > 2600.0)
+
+
+def test_the_committed_standard_build_exports_an_openradioss_deck(tmp_path):
+    """validation/results/standard/standard.h5: its branches' secant c falls from 2279 to 2423
+    kg/m^3 (1539 to 1482 m/s), which the starter refused until the later branch's lambda was
+    raised; the deck now passes every check."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    built = read_tables(root / "validation" / "results" / "standard" / "standard.h5")
+    fn = law133_functions(built)
+    check_functions(fn)
+    assert len(fn.branches) == 7
+    out = exporters.export(built, "openradioss", tmp_path / "std_0000.rad", "kg-mm-ms")
+    assert "c below the previous branch's" in out.read_text()
+
+
+def test_a_curve_left_above_the_solid_line_meets_it_along_the_grains_bulk_response():
+    """Pc still above the solid line at the last simulated density (pores left), with the
+    table's extension parallel to the line: beyond it Pc follows K / rho_last to the line,
+    where the starter's Newton then finds RHOMAX_PLASTIC with a slope below c_solid^2."""
+    from porous_eos.exporters.openradioss_tables import meet_extension
+    k, rho_tmd, rho_last = 37.7e9, 2650.0, 2820.0
+    c2 = k / rho_tmd
+    p_last = c2 * (rho_last - rho_tmd) + 3.6e7            # 36 MPa above the line
+    x = np.array([1700.0, 2400.0, 2700.0, rho_last, 2853.0, 2915.0])
+    y = np.array([0.0, 2e8, 1.2e9, p_last, p_last + c2 * 33.0, p_last + c2 * 95.0])
+    ex, ey, meet = meet_extension(x, y, rho_last, rho_tmd, k)
+    expected = rho_last + 3.6e7 / (c2 - k / rho_last)
+    assert meet == pytest.approx(expected) and ex[-1] == meet
+    assert ey[-1] == pytest.approx(c2 * (meet - rho_tmd))              # on the solid line
+    np.testing.assert_array_equal(ex[:4], x[:4])
+    np.testing.assert_array_equal(ey[:4], y[:4])
+    assert ey[4] == pytest.approx(p_last + k / rho_last * 33.0)      # the knot moved onto it
+    assert compaction_meets_solid_line(ex, ey, rho_tmd, np.sqrt(c2)) == pytest.approx(meet)
+    # a curve that already crossed the line is left alone
+    below = y.copy()
+    below[3:] -= 2e8
+    assert meet_extension(x, below, rho_last, rho_tmd, k)[2] is None
 
 
 @pytest.mark.parametrize("attr, value, expected", [
@@ -350,6 +408,19 @@ def test_checks_no_table_here_can_fail_refuse_functions_built_to_fail_them(table
     with pytest.raises(ExportError, match="UNLOAD MODULUS C_SOLID.*TOO LOW.*dPc/drho = 2e"):
         compaction_meets_solid_line(np.array([1000.0, 3000.0]), np.array([0.0, 4e9]), 2650.0,
                                     1000.0)
+    # c(lambda) falling, and its abscissa not increasing
+    c = fn.c_value.copy()
+    c[3] = 0.5 * c[2]
+    with pytest.raises(ExportError, match="'Cunload FUNCTION SHOULD BE MONOTONIC'"):
+        check_functions(type(fn)(**{**vars(fn), "c_value": c}))
+    lam = fn.c_lam.copy()
+    lam[3] = lam[2] - 1.0
+    with pytest.raises(ExportError, match="/FUNCT abscissa: c\\(lambda\\) has abscissa"):
+        check_functions(type(fn)(**{**vars(fn), "c_lam": lam, "g_lam": lam}))
+    # a compaction curve above the solid line and parallel to it never meets it
+    with pytest.raises(ExportError, match="starter check RHOMAX_PLASTIC: the compaction curve"):
+        compaction_meets_solid_line(np.array([2000.0, 3000.0]), np.array([1e9, 1e9 + 4e9]),
+                                    2650.0, 2000.0)
     g = fn.g_value.copy()
     g[-1] = 0.5
     with pytest.raises(ExportError, match="SHOULD DECAY TO 0.0 .*gamma = 0.59"):

@@ -134,8 +134,8 @@ def _branch_lines(fn, system) -> list[str]:
            f"{1 + LAMBDA_MARGIN:g} dPc/drho",
            "#   at rho_max (the engine's Newton for lambda needs the unloading line stiffer than "
            "the",
-           "#   loading). fit error: largest and RMS |engine - branch| over the branch, and % of "
-           "Pc;",
+           "#   loading), or c below the previous branch's (c(lambda) must not decrease).",
+           "#   fit error: largest and RMS |engine - branch| over the branch, and % of Pc;",
            "#   c_top: the engine's initial unloading speed c sqrt(gamma / (1 - exp(-gamma))), "
            "c_file:",
            "#   the EOS file's c(rho_max)."]
@@ -171,6 +171,13 @@ def starter_lines(tables, fn, system, meta, run) -> list[str]:
         f"#   c_solid {v(fn.c_solid):.6E} (sqrt(K / rho_s)); they meet at RHOMAX_PLASTIC "
         f"{d(fn.rhomax_plastic):.6E}",
     ]
+    if fn.extended_to is not None:
+        lines += [
+            f"# Pc(rho) above the last simulated density {d(tables.last_simulated_density):.6E}"
+            " (pores left there): the grains'",
+            "#   bulk response at that porosity, slope K / rho, to where it meets the solid line "
+            f"at {d(fn.extended_to):.6E},",
+            "#   not the EOS file's extension (slope c_solid^2, which never meets it)"]
     lines += _branch_lines(fn, system)
     lines += [f"# {line}" for line in fn.strength_lines]
     lines += [

@@ -14,11 +14,18 @@ slope is then c(lambda)^2 gamma / (1 - exp(-gamma)), compared with the file's c(
 (The linear form, gamma = 0, would need the tangent remap lambda = rho_max - Pc / c(rho_max)^2;
 with the curved branches the exponential lies below that tangent, so gamma would fit 0.)
 
-Two departures, both stated in the deck: lambda is raised above rho_zero where c(lambda)^2 would
-not exceed the compaction curve's slope by LAMBDA_MARGIN (the engine's Newton for lambda needs a
-single root; gamma is then fitted with the engine's branch 0 below lambda), and c(lambda),
+Three departures, all stated in the deck: lambda is raised above rho_zero where c(lambda)^2
+would not exceed the compaction curve's slope by LAMBDA_MARGIN (the engine's Newton for lambda
+needs a single root), or where c(lambda) would fall below the previous branch's (the starter
+wants c non-decreasing; a looser branch whose secant is steeper happens where the branches'
+curvature changes); gamma is then fitted with the engine's branch 0 below lambda. c(lambda),
 gamma(lambda) get BETWEEN_POINTS knots from one branch to the next that carry lambda and gamma
 linearly in rho_max, so that the engine's lambda(rho) between branches is known and single.
+And where the compaction curve is still above the solid line at the last simulated density
+(the RVE there still holds pores, so its grains are denser than the solid line's), Pc beyond it
+is the grains' bulk response at that porosity, slope K / rho_last (< c_solid^2), up to where it
+meets the solid line, instead of the table's extension of slope c_solid^2, which never meets it
+(meet_extension).
 """
 
 from __future__ import annotations
@@ -41,6 +48,9 @@ GAMMA_BOUNDS = (-50.0, 700.0)
 LAMBDA_MARGIN = 0.1
 #: Knots of c(lambda), gamma(lambda) from one branch to the next (the branch's included)
 BETWEEN_POINTS = 8
+#: How far beyond the table's last density (a fraction of it) the compaction curve may be
+#: extended to meet the solid line (module doc)
+MAX_EXTENSION = 0.05
 
 
 def unloading_shape(s, gamma: float):
@@ -120,6 +130,7 @@ class Law133Functions:
     branches: list = field(default_factory=list)      # BranchFit, represented in the deck
     left_out: list = field(default_factory=list)      # (rho_max, reason) not represented
     strength_lines: tuple = ()  # where G(rho) and Y(P) come from (_strength.granular_strength)
+    extended_to: float | None = None  # Pc(rho)'s point added beyond the table (meet_extension)
 
 
 def compaction_function(tables) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -139,6 +150,34 @@ def compaction_function(tables) -> tuple[np.ndarray, np.ndarray, float, float]:
     foot = float(y[0])
     y[0] = 0.0
     return x, y, foot, error
+
+
+def meet_extension(p_rho, p_value, rho_last, rho_tmd, bulk_modulus):
+    """(p_rho, p_value, the meeting density or None): where Pc(rho) is still above the solid
+    line at the last simulated density ``rho_last`` (pores left: the grains are denser than the
+    solid line's), Pc beyond rho_last follows the grains' bulk response at that porosity,
+    slope K / rho_last (< c_solid^2), to where it meets the solid line, instead of the table's
+    extension, whose slope c_solid^2 never meets it (and on which the starter's Newton for
+    RHOMAX_PLASTIC diverges). Knots between (a branch's rho_max) are put on that line. One
+    line where the meeting point lies more than MAX_EXTENSION beyond rho_last."""
+    c2 = bulk_modulus / rho_tmd
+    p_last = float(np.interp(rho_last, p_rho, p_value))
+    gap = p_last - c2 * (rho_last - rho_tmd)
+    if not gap > 0:
+        return p_rho, p_value, None
+    slope = bulk_modulus / rho_last
+    meet = rho_last + gap / (c2 - slope)
+    if meet > (1.0 + MAX_EXTENSION) * rho_last:
+        raise ExportError(
+            f"openradioss: the compaction curve ends its simulated range at {rho_last:g} kg/m^3 "
+            f"{gap:.4g} Pa above the solid line P = c_solid^2 (rho - RHO_TMD), RHO_TMD = "
+            f"{rho_tmd:g} kg/m^3, and would meet it only at {meet:g} kg/m^3, more than "
+            f"{MAX_EXTENSION:.0%} beyond; the starter needs them to meet (simulate further: "
+            "simulation.target_density)")
+    x = np.asarray(p_rho, float)
+    x = np.concatenate([x[x < rho_last], [rho_last], x[(x > rho_last) & (x < meet)], [meet]])
+    y = np.where(x <= rho_last, np.interp(x, p_rho, p_value), p_last + slope * (x - rho_last))
+    return x, y, float(meet)
 
 
 def _slope_at(x, y, at) -> float:
@@ -168,8 +207,11 @@ def law133_functions(tables) -> Law133Functions:
     check_solid(rho0, rho_tmd, tables.bulk_modulus)
     c_solid = float(np.sqrt(tables.bulk_modulus / rho_tmd))
     p_rho, p_value, foot, p_error = compaction_function(tables)
+    p_rho, p_value, extended_to = meet_extension(p_rho, p_value, tables.last_simulated_density,
+                                                 rho_tmd, tables.bulk_modulus)
     meet = compaction_meets_solid_line(p_rho, p_value, rho_tmd, c_solid)
     fits, left_out = [], []
+    c_previous = 0.0
     for k, (rm, rz) in enumerate(zip(tables.branch_rho_max, tables.branch_rho_zero)):
         if rm >= meet:
             left_out.append((float(rm), f"at or above {meet:.6g} kg/m^3, where the compaction "
@@ -182,8 +224,17 @@ def law133_functions(tables) -> Law133Functions:
                               "Pc > 0 and a zero-pressure density below rho_max")
         slope = _slope_at(p_rho, p_value, rm)
         lam = max(float(rz), rm - pc / ((1.0 + LAMBDA_MARGIN) * slope)) if slope > 0 else rz
+        if c_previous > 0:   # c(lambda) non-decreasing: at least the previous branch's c
+            # (a hair above it, so that rounding cannot put it below)
+            lam = max(lam, rm - pc / (c_previous ** 2 * (1.0 + 1e-9)))
+        if lam >= rho_tmd:   # c(lambda) ends at (RHO_TMD, c_solid): lambda must stay below
+            left_out.append((float(rm), f"its lambda {lam:.6g} kg/m^3 is at or above RHO_TMD "
+                             f"{rho_tmd:.6g} kg/m^3 (the engine takes min(lambda, RHO_TMD): "
+                             "the solid line)"))
+            continue
         fits.append(fit_branch(tables.shape_s, tables.shape_f[k], rm, rz, lam, pc,
                                float(tables.sound_speed_at(rm))))
+        c_previous = fits[-1].c_secant
     if not fits:
         raise ExportError("openradioss: no unloading branch below where the compaction curve "
                           f"meets the solid line ({meet:.6g} kg/m^3); c(lambda) needs one")
@@ -216,4 +267,5 @@ def law133_functions(tables) -> Law133Functions:
         g_value=np.array(gam), shear_rho=strength.shear_density,
         shear_value=strength.shear_modulus, yield_p=strength.yield_pressure,
         yield_value=strength.yield_stress, nu=strength.poisson_ratio, branches=fits,
-        left_out=left_out, rhomax_plastic=meet, strength_lines=strength.lines)
+        left_out=left_out, rhomax_plastic=meet, strength_lines=strength.lines,
+        extended_to=extended_to)
