@@ -349,6 +349,17 @@ def test_a_branch_whose_secant_c_would_fall_gets_its_lambda_raised(tmp_path, tab
                           or b.rho_max > 2600.0)
 
 
+def test_a_branch_whose_lambda_reaches_rho_tmd_is_left_out_and_said(tmp_path):
+    """The 2704 kg/m^3 branch's zero-pressure density moved to 2660 kg/m^3, above RHO_TMD: the
+    engine takes min(lambda, RHO_TMD), so the branch cannot be represented; the deck leaves it
+    out with the reason, and the rest passes every check."""
+    fn = law133_functions(read_tables(_bad_copy(tmp_path, _rho_zero({5: 2660.0}))))
+    check_functions(fn)
+    assert len(fn.branches) == 5 and all(b.lam < fn.rho_tmd for b in fn.branches)
+    (reason,) = [why for rho, why in fn.left_out if rho == pytest.approx(2704.4455, abs=1e-3)]
+    assert "its lambda 2660 kg/m^3 is at or above RHO_TMD 2650 kg/m^3" in reason
+
+
 def test_the_committed_standard_build_exports_an_openradioss_deck(tmp_path):
     """validation/results/standard/standard.h5: its branches' secant c falls from 2279 to 2423
     kg/m^3 (1539 to 1482 m/s), which the starter refused until the later branch's lambda was
