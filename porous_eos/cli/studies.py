@@ -269,8 +269,9 @@ def calibrate_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_c
         result = Calibration(cfg, target, names, search_bounds, runner, grid=grid_points,
                              coarse_grains=coarse[0], coarse_elements=coarse[1],
                              log=click.echo).run()
-    write_material_file(out, cfg, result,
-                        command=shlex.join(["porous-eos", *sys.argv[1:]]))
+    # the arguments the CLI group recorded (sys.argv is another program's under CliRunner)
+    argv = click.get_current_context().meta.get("porous_eos.argv", [])
+    write_material_file(out, cfg, result, command=shlex.join(["porous-eos", *argv]))
     figure = plot_fit(out.with_suffix(".png"), result)
     failed = [e for e in result.evaluations if e.failed]
     click.echo("calibrated: " + ", ".join(f"{n} = {v:.4g} Pa" for n, v in
