@@ -242,45 +242,41 @@ def _add_uncertainty(out: dict, model: ModelEos, data: Sjobo, to_model: float) -
     virgin, through = _virgin_point(data)
     through *= to_model
     c0 = initial_sound_speed(model, through)
+    speed_x, speed_y = _from_rho0(model.initial_density, model.rho_max, model.sound_speed, c0)
 
-    def c0_band(loading_band):
-        # c0 ~ sqrt(P): half the loading's relative band at the density it is taken through
-        if loading_band is None:
-            return np.nan
-        return 0.5 * c0 * float(_interp_or_nan(through, model.loading_density, loading_band)
-                                / _interp_or_nan(through, model.loading_density,
-                                                 model.loading_pressure))
-
-    parts = model.uncertainty_parts
-    for name, points in (("loading", data.loading), ("sound_speed", data.sound_speed)):
+    def relative(points, x, y, band):
         meas = points.where("measured")
         rho = points.density[meas] * to_model
-        if name == "loading":
-            x, y = model.loading_density, model.loading_pressure
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return meas, _interp_or_nan(rho, x, band) / _interp_or_nan(rho, x, y)
 
-            def on_curve(band, loading_band):
-                return band
-        else:
-            x, y = _from_rho0(model.initial_density, model.rho_max, model.sound_speed, c0)
+    def loading(band):
+        meas, values = relative(data.loading, model.loading_density, model.loading_pressure,
+                                band)
+        return _keyed(data.loading.density[meas], values)
 
-            def on_curve(band, loading_band):
-                return _from_rho0(model.initial_density, model.rho_max, band,
-                                  c0_band(loading_band) if np.isfinite(c0) else np.nan)[1]
+    def speed(band, loading_band):
+        # c0 ~ sqrt(P): its band is half the loading's relative band where it is taken through
+        c0_band = np.nan if loading_band is None else 0.5 * c0 * float(
+            _interp_or_nan(through, model.loading_density, loading_band)
+            / _interp_or_nan(through, model.loading_density, model.loading_pressure))
+        band = _from_rho0(model.initial_density, model.rho_max, band, c0_band)[1]
+        meas, values = relative(data.sound_speed, speed_x, speed_y, band)
+        values = np.where(virgin[meas], c0_band / c0, values)   # the virgin point: c0's own
+        return _keyed(data.sound_speed.density[meas], values)
 
-        def relative(band, loading_band):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                values = (_interp_or_nan(rho, x, on_curve(band, loading_band))
-                          / _interp_or_nan(rho, x, y))
-            if name == "sound_speed":   # the virgin point: c0's own band
-                values = np.where(virgin[meas], c0_band(loading_band) / c0, values)
-            return _keyed(points.density[meas], values)
-
-        band = getattr(model, f"{name}_uncertainty")
-        out[f"{name}_model_uncertainty"] = (None if band is None else
-                                            relative(band, model.loading_uncertainty))
-        out[f"{name}_model_uncertainty_by_source"] = {
-            source: relative(bands[name], bands.get("loading"))
-            for source, bands in parts.items() if name in bands}
+    parts = model.uncertainty_parts
+    out["loading_model_uncertainty"] = (None if model.loading_uncertainty is None else
+                                        loading(model.loading_uncertainty))
+    out["loading_model_uncertainty_by_source"] = {
+        source: loading(bands["loading"]) for source, bands in parts.items()
+        if "loading" in bands}
+    out["sound_speed_model_uncertainty"] = (
+        None if model.sound_speed_uncertainty is None else
+        speed(model.sound_speed_uncertainty, model.loading_uncertainty))
+    out["sound_speed_model_uncertainty_by_source"] = {
+        source: speed(bands["sound_speed"], bands.get("loading"))
+        for source, bands in parts.items() if "sound_speed" in bands}
 
 
 def plot_all(model: ModelEos, out_dir: Path, data: Sjobo | None = None) -> list[Path]:
