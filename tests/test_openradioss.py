@@ -28,6 +28,8 @@ from porous_eos.table import read_tables
 
 #: a real EOS file: the 80-grain standard build (8 quasi-static unloadings) kept in the repository
 STANDARD = Path(__file__).resolve().parent / "data" / "standard_tables.h5"
+#: the coarse (L/27) half of the `sjobo` build, whose deck the exporter once refused
+SJOBO_COARSE = STANDARD.with_name("sjobo_coarse_tables.h5")
 
 # SI per unit of each system, by hand: (mass kg, length m, time s) and (density, pressure, speed)
 #   kg/mm^3 = 1e9 kg/m^3; kg/(mm ms^2) = 1/(1e-3 * 1e-6) Pa = 1e9 Pa; mm/ms = 1 m/s
@@ -221,16 +223,14 @@ def engine_from_deck(text):
     return CompactionTab(tmd, p_fn, c_fn, g_fn, gscale=scale[2], pmin=pmin)
 
 
-@pytest.mark.parametrize("units", ["SI", "g-cm-us"])
-def test_engine_rule_reproduces_the_simulated_branches_within_their_fit_error(tables, decks,
-                                                                              units):
+def engine_reproduces_branches(tables, starter, units, count):
+    """Loaded in small steps to each of the first ``count`` branches' rho_max and unloaded, the
+    engine (tests/openradioss_engine.py, from the deck's numbers) is each simulated branch
+    within the fit error the deck states, and does better than gamma = 0."""
     fd, fp, _ = FACTORS[units]
-    starter, _ = decks(units)
     eos = engine_from_deck(starter)
     errors = stated_fit_errors(starter)
-    assert len(errors) == 6          # the seventh branch (2854 kg/m^3) is beyond the solid line
-    assert eos.iform == 2 and eos.rhomax_plastic * fd < tables.branch_rho_max[6]
-    assert "rho_max 2.853512E" in starter and "not represented" in starter
+    assert len(errors) == count
     rho0 = tables.initial_density / fd
     s = np.asarray(tables.shape_s)
     for k, stated in enumerate(errors):
@@ -255,6 +255,48 @@ def test_engine_rule_reproduces_the_simulated_branches_within_their_fit_error(ta
         line = np.clip((rz + s * (rm - rz) - lam) / (rm - lam), 0.0, 1.0) * pc_file
         rms = lambda e: float(np.sqrt(np.mean(e ** 2)))          # noqa: E731
         assert rms(engine * fp - truth) < 0.9 * rms(line - truth)
+    return eos
+
+
+@pytest.mark.parametrize("units", ["SI", "g-cm-us"])
+def test_engine_rule_reproduces_the_simulated_branches_within_their_fit_error(tables, decks,
+                                                                              units):
+    starter, _ = decks(units)
+    # the seventh branch (2854 kg/m^3) is beyond the solid line
+    eos = engine_reproduces_branches(tables, starter, units, 6)
+    assert eos.iform == 2 and eos.rhomax_plastic * FACTORS[units][0] < tables.branch_rho_max[6]
+    assert "rho_max 2.853512E" in starter and "not represented" in starter
+
+
+def test_a_curve_whose_slope_jumps_gets_knots_on_which_the_engine_root_stays_single(tmp_path):
+    """The coarse (L/27) `sjobo` build: its compaction curve ends at 2820 kg/m^3 above the
+    solid line and its secant c(lambda) has steps. Every knot of c(lambda) keeps c^2 above the
+    compaction slope (the engine's lambda rises with rho), the knots are close enough that
+    c^2 (rho - lambda) falls in lambda on every segment, the engine follows lambda from rho0 to
+    RHOMAX_PLASTIC without a jump, and unloads each branch within the stated fit error."""
+    from porous_eos.exporters.openradioss_checks import interpolate
+    tables = read_tables(SJOBO_COARSE)
+    fn = law133_functions(tables)
+    assert fn.rhomax_plastic > tables.last_simulated_density    # Pc goes on past the data
+    lam = fn.c_lam
+    assert np.all(np.diff(lam) > 0) and np.all(np.diff(fn.c_value) >= 0)
+    assert fn.between_raised[0] > 0                   # the case the raised knots are for
+    out = exporters.export(tables, "openradioss", tmp_path / "sjobo_0000.rad", "SI")
+    starter = out.read_text()
+    eos = engine_reproduces_branches(tables, starter, "SI", len(fn.branches))
+    # lambda followed along Pc by the engine (its Newton, from the previous lambda) rises
+    # with rho and sits where c^2 (rho - lambda) falls, all the way to RHOMAX_PLASTIC
+    state = eos.initial_state(tables.initial_density)
+    previous = -np.inf
+    for rho in np.linspace(tables.initial_density, fn.rhomax_plastic, 4001)[1:-1]:
+        eos.pressure(state, rho)
+        root = state["lambda"]
+        c, c_prime = interpolate(fn.c_lam, fn.c_value, root)
+        pc, slope = interpolate(fn.p_rho, fn.p_value, rho)
+        assert root >= previous and c * c > slope, rho
+        assert 2.0 * c * c_prime * (rho - root) < c * c, rho
+        assert c * c * (rho - root) == pytest.approx(pc, rel=1e-6), rho
+        previous = root
 
 
 @pytest.mark.parametrize("noise", [0.0, 0.005])
@@ -374,23 +416,27 @@ def test_the_committed_standard_build_exports_an_openradioss_deck(tmp_path):
     assert "c below the previous branch's" in out.read_text()
 
 
-def test_a_curve_left_above_the_solid_line_meets_it_along_the_grains_bulk_response():
+@pytest.mark.parametrize("p_before, capped", [(1.2e9, False), (0.8e9, True)])
+def test_a_curve_left_above_the_solid_line_goes_on_straight_to_meet_it(p_before, capped):
     """Pc still above the solid line at the last simulated density (pores left), with the
-    table's extension parallel to the line: beyond it Pc follows K / rho_last to the line,
-    where the starter's Newton then finds RHOMAX_PLASTIC with a slope below c_solid^2."""
+    table's extension parallel to the line: beyond it Pc goes on with its own last slope (no
+    kink), or with the grains' bulk response K / rho_last where its own is steeper, to the
+    line, where the starter's Newton then finds RHOMAX_PLASTIC with a slope below c_solid^2."""
     from porous_eos.exporters.openradioss_tables import meet_extension
     k, rho_tmd, rho_last = 37.7e9, 2650.0, 2820.0
     c2 = k / rho_tmd
     p_last = c2 * (rho_last - rho_tmd) + 3.6e7            # 36 MPa above the line
-    x = np.array([1700.0, 2400.0, 2700.0, rho_last, 2853.0, 2915.0])
-    y = np.array([0.0, 2e8, 1.2e9, p_last, p_last + c2 * 33.0, p_last + c2 * 95.0])
+    x = np.array([1700.0, 2400.0, 2700.0, rho_last, 2823.0, 2915.0])
+    y = np.array([0.0, 2e8, p_before, p_last, p_last + c2 * 3.0, p_last + c2 * 95.0])
+    own = (p_last - p_before) / (rho_last - 2700.0)
+    slope = k / rho_last if capped else own
+    assert (own > k / rho_last) == capped
     ex, ey, meet = meet_extension(x, y, rho_last, rho_tmd, k)
-    expected = rho_last + 3.6e7 / (c2 - k / rho_last)
-    assert meet == pytest.approx(expected) and ex[-1] == meet
+    assert meet == pytest.approx(rho_last + 3.6e7 / (c2 - slope)) and ex[-1] == meet
     assert ey[-1] == pytest.approx(c2 * (meet - rho_tmd))              # on the solid line
     np.testing.assert_array_equal(ex[:4], x[:4])
     np.testing.assert_array_equal(ey[:4], y[:4])
-    assert ey[4] == pytest.approx(p_last + k / rho_last * 33.0)      # the knot moved onto it
+    assert ex[4] == 2823.0 and ey[4] == pytest.approx(p_last + slope * 3.0)  # moved onto it
     assert compaction_meets_solid_line(ex, ey, rho_tmd, np.sqrt(c2)) == pytest.approx(meet)
     # a curve that already crossed the line is left alone
     below = y.copy()

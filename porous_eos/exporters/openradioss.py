@@ -135,6 +135,14 @@ def _branch_lines(fn, system) -> list[str]:
            "#   at rho_max (the engine's Newton for lambda needs the unloading line stiffer than "
            "the",
            "#   loading), or c below the previous branch's (c(lambda) must not decrease).",
+           f"#   c(lambda) has {len(fn.c_lam)} knots: between branches, and up to "
+           "RHOMAX_PLASTIC, they carry",
+           "#   lambda and gamma linearly in rho_max, with one at each knot of Pc(rho) and more "
+           "where",
+           "#   the engine's root would not be single; "
+           f"{fn.between_raised[0]} have lambda raised, by {d(fn.between_raised[1]):.3E} "
+           "at most,",
+           "#   for the same two reasons.",
            "#   fit error: largest and RMS |engine - branch| over the branch, and % of Pc;",
            "#   c_top: the engine's initial unloading speed c sqrt(gamma / (1 - exp(-gamma))), "
            "c_file:",
@@ -172,12 +180,19 @@ def starter_lines(tables, fn, system, meta, run) -> list[str]:
         f"{d(fn.rhomax_plastic):.6E}",
     ]
     if fn.extended_to is not None:
+        rho_last = tables.last_simulated_density
+        slope = float(np.interp(fn.extended_to, fn.p_rho, fn.p_value)
+                      - np.interp(rho_last, fn.p_rho, fn.p_value)) / (fn.extended_to - rho_last)
+        bulk = tables.bulk_modulus / rho_last
+        why = ("the grains' bulk response K / rho there (the curve's own is steeper)"
+               if slope >= bulk * (1 - 1e-12) else "the curve's own last slope")
         lines += [
-            f"# Pc(rho) above the last simulated density {d(tables.last_simulated_density):.6E}"
-            " (pores left there): the grains'",
-            "#   bulk response at that porosity, slope K / rho, to where it meets the solid line "
-            f"at {d(fn.extended_to):.6E},",
-            "#   not the EOS file's extension (slope c_solid^2, which never meets it)"]
+            f"# Pc(rho) above the last simulated density {d(rho_last):.6E} (pores left there): "
+            "straight on,",
+            f"#   slope dPc/drho = ({v(np.sqrt(slope)):.4E} {vu})^2, {why},",
+            f"#   to where it meets the solid line at {d(fn.extended_to):.6E}; not the EOS "
+            "file's extension",
+            "#   (slope c_solid^2, which never meets it)"]
     lines += _branch_lines(fn, system)
     lines += [f"# {line}" for line in fn.strength_lines]
     lines += [

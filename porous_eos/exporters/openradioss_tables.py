@@ -19,18 +19,20 @@ would not exceed the compaction curve's slope by LAMBDA_MARGIN (the engine's New
 needs a single root), or where c(lambda) would fall below the previous branch's (the starter
 wants c non-decreasing; a looser branch whose secant is steeper happens where the branches'
 curvature changes); gamma is then fitted with the engine's branch 0 below lambda. c(lambda),
-gamma(lambda) get BETWEEN_POINTS knots from one branch to the next that carry lambda and gamma
-linearly in rho_max, so that the engine's lambda(rho) between branches is known and single.
-And where the compaction curve is still above the solid line at the last simulated density
-(the RVE there still holds pores, so its grains are denser than the solid line's), Pc beyond it
-is the grains' bulk response at that porosity, slope K / rho_last (< c_solid^2), up to where it
-meets the solid line, instead of the table's extension of slope c_solid^2, which never meets it
-(meet_extension).
+gamma(lambda) get knots from one branch to the next (BETWEEN_POINTS, one at each knot of
+Pc(rho), and more where a segment is too coarse) that carry lambda and gamma linearly in
+rho_max, raised by the same two rules, so that the engine's lambda(rho) between branches is
+known and single (knots_between). And where the compaction curve is still above the solid line
+at the last simulated density (the RVE there still holds pores, so its grains are denser than
+the solid line's), Pc beyond it goes on straight, with its own last slope (at most the grains'
+bulk response K / rho_last), up to where it meets the solid line, instead of the table's
+extension of slope c_solid^2, which never meets it (meet_extension).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -48,9 +50,14 @@ GAMMA_BOUNDS = (-50.0, 700.0)
 LAMBDA_MARGIN = 0.1
 #: Knots of c(lambda), gamma(lambda) from one branch to the next (the branch's included)
 BETWEEN_POINTS = 8
+#: How often a segment of c(lambda) on which the engine's root would not be single is halved
+REFINE_PASSES = 12
 #: How far beyond the table's last density (a fraction of it) the compaction curve may be
 #: extended to meet the solid line (module doc)
 MAX_EXTENSION = 0.05
+#: The span (a fraction of the last simulated density) below it over which the compaction
+#: curve's own last slope is taken for that extension
+OWN_SLOPE_SPAN = 0.005
 
 
 def unloading_shape(s, gamma: float):
@@ -131,6 +138,8 @@ class Law133Functions:
     left_out: list = field(default_factory=list)      # (rho_max, reason) not represented
     strength_lines: tuple = ()  # where G(rho) and Y(P) come from (_strength.granular_strength)
     extended_to: float | None = None  # Pc(rho)'s point added beyond the table (meet_extension)
+    between_raised: tuple = (0, 0.0)  # knots between branches whose lambda was raised, and
+    #                                   the largest raise (kg/m^3), unloading_knots
 
 
 def compaction_function(tables) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -155,17 +164,27 @@ def compaction_function(tables) -> tuple[np.ndarray, np.ndarray, float, float]:
 def meet_extension(p_rho, p_value, rho_last, rho_tmd, bulk_modulus):
     """(p_rho, p_value, the meeting density or None): where Pc(rho) is still above the solid
     line at the last simulated density ``rho_last`` (pores left: the grains are denser than the
-    solid line's), Pc beyond rho_last follows the grains' bulk response at that porosity,
-    slope K / rho_last (< c_solid^2), to where it meets the solid line, instead of the table's
-    extension, whose slope c_solid^2 never meets it (and on which the starter's Newton for
-    RHOMAX_PLASTIC diverges). Knots between (a branch's rho_max) are put on that line. One
-    line where the meeting point lies more than MAX_EXTENSION beyond rho_last."""
+    solid line's), Pc beyond rho_last goes on straight to where it meets the solid line,
+    instead of the table's extension, whose slope c_solid^2 never meets it (and on which the
+    starter's Newton for RHOMAX_PLASTIC diverges). Its slope is the simulated curve's own last
+    slope, capped by the grains' bulk response at that porosity, K / rho_last (< c_solid^2):
+    without a kink in Pc, the engine's lambda needs none (a steeper Pc needs a lambda jump
+    there, on which its Newton has no single root). Knots between (a branch's rho_max) are
+    put on that line. One line where the meeting point lies more than MAX_EXTENSION beyond
+    rho_last."""
     c2 = bulk_modulus / rho_tmd
     p_last = float(np.interp(rho_last, p_rho, p_value))
     gap = p_last - c2 * (rho_last - rho_tmd)
     if not gap > 0:
         return p_rho, p_value, None
+    x = np.asarray(p_rho, float)
+    # the secant over at least OWN_SLOPE_SPAN: a knot just below rho_last (a branch's rho_max)
+    # leaves a last segment too short to give the curve's slope
+    before = x[x <= (1.0 - OWN_SLOPE_SPAN) * rho_last]
     slope = bulk_modulus / rho_last
+    if before.size:
+        own = (p_last - float(np.interp(before[-1], p_rho, p_value))) / (rho_last - before[-1])
+        slope = min(slope, own) if own > 0 else slope
     meet = rho_last + gap / (c2 - slope)
     if meet > (1.0 + MAX_EXTENSION) * rho_last:
         raise ExportError(
@@ -174,17 +193,96 @@ def meet_extension(p_rho, p_value, rho_last, rho_tmd, bulk_modulus):
             f"{rho_tmd:g} kg/m^3, and would meet it only at {meet:g} kg/m^3, more than "
             f"{MAX_EXTENSION:.0%} beyond; the starter needs them to meet (simulate further: "
             "simulation.target_density)")
-    x = np.asarray(p_rho, float)
     x = np.concatenate([x[x < rho_last], [rho_last], x[(x > rho_last) & (x < meet)], [meet]])
     y = np.where(x <= rho_last, np.interp(x, p_rho, p_value), p_last + slope * (x - rho_last))
     return x, y, float(meet)
 
 
-def _slope_at(x, y, at) -> float:
-    """The larger slope of the two segments of (x, y) that meet at ``at`` (one inside one)."""
-    i = int(np.clip(np.searchsorted(x, at, side="left") - 1, 0, len(x) - 2))
-    j = int(np.clip(np.searchsorted(x, at, side="right") - 1, 0, len(x) - 2))
-    return float(max((y[k + 1] - y[k]) / (x[k + 1] - x[k]) for k in (i, j)))
+def slope_envelope(x, y):
+    """(x, S): a continuous piecewise-linear S(rho) >= the slope of the piecewise-linear (x, y)
+    everywhere, through the larger of the two slopes at each knot. lambda's floor follows it
+    (_lambda_floor): on the slope itself, which jumps at each knot, lambda would jump too, and
+    no knots of c(lambda) close enough could keep the engine's root single across the jump."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    slopes = np.diff(y) / np.diff(x)
+    return x, np.concatenate([[slopes[0]], np.maximum(slopes[:-1], slopes[1:]), [slopes[-1]]])
+
+
+def _lambda_floor(r, pc, slope, c_previous, lam_previous, margin=LAMBDA_MARGIN) -> float:
+    """The least lambda a knot at rho_max = r (Pc = pc, compaction slope ``slope``) may have:
+    c(lambda)^2 = pc / (r - lambda) at least (1 + margin) slope (the engine's Newton
+    keeps a single root where the unloading line is stiffer than the loading), at least the
+    previous knot's c (the starter wants c non-decreasing; a hair above it against rounding),
+    and above the previous knot's lambda (c(lambda) is a function)."""
+    floor = r - pc / ((1.0 + margin) * slope) if slope > 0 else -np.inf
+    if c_previous > 0:
+        floor = max(floor, r - pc / (c_previous ** 2 * (1.0 + 1e-9)))
+    return max(floor, np.nextafter(lam_previous, np.inf))
+
+
+def knots_between(anchor_a, anchor_b, p_rho, p_value, envelope, c_start, lam_start,
+                  fixed_end=False):
+    """Knots (lambda, c, gamma) after the anchor (rho_max, lambda, gamma) ``anchor_a`` (a branch,
+    already a knot with c = c_start, lambda = lam_start) up to and with ``anchor_b`` (the next
+    branch, or (RHOMAX_PLASTIC, RHO_TMD) with its c fixed: ``fixed_end``), and (how many knots
+    between had their lambda raised, the largest raise in kg/m^3).
+
+    lambda and gamma go linearly in rho_max on BETWEEN_POINTS knots plus one at every knot of
+    Pc(rho), each with c(lambda)^2 = Pc / (rho_max - lambda), so that the engine loaded to that
+    rho_max reaches that lambda. Pc is then one straight segment from knot to knot, and each
+    lambda is raised to _lambda_floor after the previous knot: the engine's root for a rho_max
+    between two knots lies between their lambdas. It is single there where c^2 (rho - lambda)
+    falls in lambda all along the segment, 2 c' (rho - lambda) < c; the continuous curve has it
+    wherever c^2 exceeds dPc/drho, and the knots' chords come close to it where they are dense,
+    so a segment without it is halved (up to REFINE_PASSES times)."""
+    (ra, la, ga), (rb, lb, gb) = anchor_a, anchor_b
+    r_knots = np.union1d(ra + (rb - ra) * np.arange(1, BETWEEN_POINTS) / BETWEEN_POINTS,
+                         p_rho[(p_rho > ra) & (p_rho < rb)])
+    r_knots = np.append(r_knots[r_knots < rb], rb)
+    for _ in range(REFINE_PASSES):
+        knots = _knots_at(r_knots, anchor_a, anchor_b, p_rho, p_value, envelope, c_start,
+                          lam_start, fixed_end)
+        r_all, lam_all, c_all = ([ra] + [k[0] for k in knots], [la] + [k[1] for k in knots],
+                                 [c_start] + [k[2] for k in knots])
+        bad = [0.5 * (r_all[j] + r_all[j + 1]) for j in range(len(knots))
+               if 2.0 * (c_all[j + 1] - c_all[j]) * (r_all[j + 1] - lam_all[j])
+               >= c_all[j] * (lam_all[j + 1] - lam_all[j])]
+        if not bad:
+            break
+        r_knots = np.union1d(r_knots, bad)   # rb stays the last
+    raised = [k[1] - k[4] for k in knots[:-1] if k[1] > k[4]]
+    return ([k[1] for k in knots], [k[2] for k in knots], [k[3] for k in knots],
+            (len(raised), max(raised, default=0.0)))
+
+
+def _knots_at(r_knots, anchor_a, anchor_b, p_rho, p_value, envelope, c_start, lam_start,
+              fixed_end):
+    """(rho_max, lambda, c, gamma, the linear lambda) at each of r_knots (the last is anchor_b's
+    rho_max); knots_between."""
+    (ra, la, ga), (rb, lb, gb) = anchor_a, anchor_b
+    margin_end = LAMBDA_MARGIN
+    if fixed_end:   # c_solid^2 exceeds Pc's slope at RHOMAX_PLASTIC by less than the margin,
+        # maybe: the margin there is half of what it has, so that lambda ends at RHO_TMD
+        excess = np.interp(rb, p_rho, p_value) / ((rb - lb) * np.interp(rb, *envelope)) - 1.0
+        margin_end = min(LAMBDA_MARGIN, 0.5 * excess)
+    knots = []
+    c_previous, lam_previous = c_start, lam_start
+    for r in r_knots:
+        w = (r - ra) / (rb - ra)
+        pc = float(np.interp(r, p_rho, p_value))
+        linear = la + w * (lb - la)
+        if r == rb and fixed_end:
+            lw, cw = lb, float(np.sqrt(pc / (rb - lb))) if rb > lb else np.inf
+        else:
+            lw = max(linear, _lambda_floor(r, pc, float(np.interp(r, *envelope)), c_previous,
+                                           lam_previous,
+                                           LAMBDA_MARGIN + w * (margin_end - LAMBDA_MARGIN)))
+            cw = float(np.sqrt(pc / (r - lw))) if lw < r else np.inf
+        if r < rb and (lw >= lb or not np.isfinite(cw)):
+            continue   # no room left below the next anchor's lambda: the knot is left out
+        knots.append((float(r), float(lw), cw, ga + w * (gb - ga), float(linear)))
+        c_previous, lam_previous = cw, lw
+    return knots
 
 
 def law133_functions(tables) -> Law133Functions:
@@ -210,8 +308,10 @@ def law133_functions(tables) -> Law133Functions:
     p_rho, p_value, extended_to = meet_extension(p_rho, p_value, tables.last_simulated_density,
                                                  rho_tmd, tables.bulk_modulus)
     meet = compaction_meets_solid_line(p_rho, p_value, rho_tmd, c_solid)
+    envelope = slope_envelope(p_rho, p_value)
     fits, left_out = [], []
-    c_previous = 0.0
+    lam, c, gam = [], [], []           # the knots of c(lambda), gamma(lambda)
+    raised, most = 0, 0.0
     for k, (rm, rz) in enumerate(zip(tables.branch_rho_max, tables.branch_rho_zero)):
         if rm >= meet:
             left_out.append((float(rm), f"at or above {meet:.6g} kg/m^3, where the compaction "
@@ -222,42 +322,39 @@ def law133_functions(tables) -> Law133Functions:
             raise ExportError(f"openradioss: unloading branch rho_max = {rm:g} kg/m^3: Pc = "
                               f"{pc:g} Pa, zero-pressure density {rz:g} kg/m^3; a branch needs "
                               "Pc > 0 and a zero-pressure density below rho_max")
-        slope = _slope_at(p_rho, p_value, rm)
-        lam = max(float(rz), rm - pc / ((1.0 + LAMBDA_MARGIN) * slope)) if slope > 0 else rz
-        if c_previous > 0:   # c(lambda) non-decreasing: at least the previous branch's c
-            # (a hair above it, so that rounding cannot put it below)
-            lam = max(lam, rm - pc / (c_previous ** 2 * (1.0 + 1e-9)))
-        if lam >= rho_tmd:   # c(lambda) ends at (RHO_TMD, c_solid): lambda must stay below
-            left_out.append((float(rm), f"its lambda {lam:.6g} kg/m^3 is at or above RHO_TMD "
+        fit = partial(fit_branch, tables.shape_s, tables.shape_f[k], rm, rz, pressure=pc,
+                      c_file=float(tables.sound_speed_at(rm)))
+        slope = float(np.interp(rm, *envelope))
+        lam_b = max(float(rz), _lambda_floor(rm, pc, slope, 0.0, -np.inf))
+        new = ([], [], [], (0, 0.0))
+        if fits:   # the knots from the previous branch; the last is this branch, raised
+            b = fits[-1]
+            new = knots_between((b.rho_max, b.lam, b.gamma), (rm, lam_b, fit(lam=lam_b).gamma),
+                                p_rho, p_value, envelope, c[-1], lam[-1])
+            lam_b = new[0][-1]
+            new = (new[0][:-1], new[1][:-1], new[2][:-1], new[3])
+        if lam_b >= rho_tmd:   # c(lambda) ends at (RHO_TMD, c_solid): lambda must stay below
+            left_out.append((float(rm), f"its lambda {lam_b:.6g} kg/m^3 is at or above RHO_TMD "
                              f"{rho_tmd:.6g} kg/m^3 (the engine takes min(lambda, RHO_TMD): "
                              "the solid line)"))
             continue
-        fits.append(fit_branch(tables.shape_s, tables.shape_f[k], rm, rz, lam, pc,
-                               float(tables.sound_speed_at(rm))))
-        c_previous = fits[-1].c_secant
+        fits.append(fit(lam=lam_b))
+        lam += new[0] + [fits[-1].lam]
+        c += new[1] + [fits[-1].c_secant]
+        gam += new[2] + [fits[-1].gamma]
+        raised, most = raised + new[3][0], max(most, new[3][1])
     if not fits:
         raise ExportError("openradioss: no unloading branch below where the compaction curve "
                           f"meets the solid line ({meet:.6g} kg/m^3); c(lambda) needs one")
-    anchors = [(b.rho_max, b.lam, b.gamma) for b in fits] + [(meet, rho_tmd, 0.0)]
-    lam, c, gam = [], [], []
-    if fits[0].lam > rho0:
-        lam, c, gam = [rho0], [fits[0].c_secant], [0.0]
-    c_anchor = [b.c_secant for b in fits] + [c_solid]
-    for k, ((ra, la, ga), (rb, lb, gb)) in enumerate(zip(anchors[:-1], anchors[1:])):
-        between = []
-        for w in np.arange(BETWEEN_POINTS) / BETWEEN_POINTS:
-            r, lw = ra + w * (rb - ra), la + w * (lb - la)
-            lam.append(lw)
-            between.append(np.sqrt(np.interp(r, p_rho, p_value) / (r - lw)))
-            gam.append(ga + w * (gb - ga))
-        # c must not decrease (the starter warns): where the knots between two branches dip,
-        # keep the previous value, up to the next branch's (the branches' own c are kept, for
-        # the starter's check)
-        c += [between[0]] + list(np.minimum(np.maximum.accumulate(between)[1:],
-                                            max(c_anchor[k + 1], between[0])))
-    lam.append(rho_tmd)
-    c.append(c_solid)
-    gam.append(0.0)
+    b = fits[-1]
+    new = knots_between((b.rho_max, b.lam, b.gamma), (meet, rho_tmd, 0.0), p_rho, p_value,
+                        envelope, c[-1], lam[-1], fixed_end=True)
+    lam += new[0]
+    c += new[1]
+    gam += new[2]
+    raised, most = raised + new[3][0], max(most, new[3][1])
+    if fits[0].lam > rho0:   # below the first branch: its c, gamma going to 0 at rho0
+        lam, c, gam = [rho0] + lam, [fits[0].c_secant] + c, [0.0] + gam
     c_lam, c_value = np.array(lam), np.array(c)
 
     strength = granular_strength(tables)
@@ -268,4 +365,4 @@ def law133_functions(tables) -> Law133Functions:
         shear_value=strength.shear_modulus, yield_p=strength.yield_pressure,
         yield_value=strength.yield_stress, nu=strength.poisson_ratio, branches=fits,
         left_out=left_out, rhomax_plastic=meet, strength_lines=strength.lines,
-        extended_to=extended_to)
+        extended_to=extended_to, between_raised=(raised, most))
