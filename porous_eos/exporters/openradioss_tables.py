@@ -234,7 +234,8 @@ def knots_between(anchor_a, anchor_b, p_rho, p_value, envelope, c_start, lam_sta
     between two knots lies between their lambdas. It is single there where c^2 (rho - lambda)
     falls in lambda all along the segment, 2 c' (rho - lambda) < c; the continuous curve has it
     wherever c^2 exceeds dPc/drho, and the knots' chords come close to it where they are dense,
-    so a segment without it is halved (up to REFINE_PASSES times)."""
+    so a segment without it is halved (up to REFINE_PASSES times; the engine check,
+    openradioss_checks.check_lambda_newton, refuses what is left)."""
     (ra, la, ga), (rb, lb, gb) = anchor_a, anchor_b
     r_knots = np.union1d(ra + (rb - ra) * np.arange(1, BETWEEN_POINTS) / BETWEEN_POINTS,
                          p_rho[(p_rho > ra) & (p_rho < rb)])
@@ -261,8 +262,9 @@ def _knots_at(r_knots, anchor_a, anchor_b, p_rho, p_value, envelope, c_start, la
     rho_max); knots_between."""
     (ra, la, ga), (rb, lb, gb) = anchor_a, anchor_b
     margin_end = LAMBDA_MARGIN
-    if fixed_end:   # c_solid^2 exceeds Pc's slope at RHOMAX_PLASTIC by less than the margin,
-        # maybe: the margin there is half of what it has, so that lambda ends at RHO_TMD
+    if fixed_end:   # towards RHOMAX_PLASTIC the margin shrinks to half of what c_solid^2
+        # exceeds Pc's slope by there (the starter's check wants it > 0), so that lambda can
+        # end at RHO_TMD
         excess = np.interp(rb, p_rho, p_value) / ((rb - lb) * np.interp(rb, *envelope)) - 1.0
         margin_end = min(LAMBDA_MARGIN, 0.5 * excess)
     knots = []
