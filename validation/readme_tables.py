@@ -17,7 +17,11 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RESULTS = (("paper", "paper (h = L/40)"), ("standard", "standard (h = L/24)"))
+RESULTS = (("paper", "calibrated paper (h = L/40)"), ("standard", "standard (h = L/24)"),
+           ("paper_uncalibrated", "uncalibrated paper (h = L/40, 2026-12-14)"))
+#: results whose c from the RVE's static tangent at rest gets a row of its own (the stairs'
+#: fit can leave a loose branch's c undetermined; the tangent is the independent measure)
+TANGENT_ROWS = ("paper",)
 START, END = "<!-- agreement-tables:start -->", "<!-- agreement-tables:end -->"
 #: the sound-speed columns: the five measured points (the first at the initial density, where
 #: the model's c is its loading's first slope), then two extrapolated
@@ -67,7 +71,12 @@ def tables(root: Path = ROOT) -> str:
         errors = {**m["sound_speed_rel_error"], **m["sound_speed_rel_error_extrapolated"]}
         lines.append(f"| {label.split(' (')[0]} c(ρmax), relative error | " + " | ".join(
             _cell(errors[d], band.get(d)) for d, _ in SPEED_POINTS) + " |")
-    rms = ", ".join(f"{label.split(' (')[0]} {100 * metrics[name]['loading_rms_rel_error']:.0f} %"
+        if name in TANGENT_ROWS:
+            tangent = m.get("sound_speed_tangent_rel_error") or {}
+            lines.append(f"| {label.split(' (')[0]} c, static tangent at rest | " + " | ".join(
+                ("—" if d not in tangent or kind == "initial" else _cell(tangent[d], None))
+                for d, kind in SPEED_POINTS) + " |")
+    rms = "; ".join(f"{label.split(' (')[0]} {100 * metrics[name]['loading_rms_rel_error']:.0f} %"
                     for name, label in RESULTS)
     sources = "; ".join(
         f"{label.split(' (')[0]}: " + " + ".join(metrics[name]["model_uncertainty_sources"])
