@@ -139,7 +139,7 @@ class Law133Functions:
     strength_lines: tuple = ()  # where G(rho) and Y(P) come from (_strength.granular_strength)
     extended_to: float | None = None  # Pc(rho)'s point added beyond the table (meet_extension)
     between_raised: tuple = (0, 0.0)  # knots between branches whose lambda was raised, and
-    #                                   the largest raise (kg/m^3), unloading_knots
+    #                                   the largest raise (kg/m^3), knots_between
 
 
 def compaction_function(tables) -> tuple[np.ndarray, np.ndarray, float, float]:
