@@ -224,8 +224,8 @@ def knots_between(anchor_a, anchor_b, p_rho, p_value, envelope, c_start, lam_sta
                   fixed_end=False):
     """Knots (lambda, c, gamma) after the anchor (rho_max, lambda, gamma) ``anchor_a`` (a branch,
     already a knot with c = c_start, lambda = lam_start) up to and with ``anchor_b`` (the next
-    branch, or (RHOMAX_PLASTIC, RHO_TMD) with its c fixed: ``fixed_end``), and (how many knots
-    between had their lambda raised, the largest raise in kg/m^3).
+    branch, or (RHOMAX_PLASTIC, RHO_TMD) with its c fixed: ``fixed_end``), and how much each
+    knot between that had its lambda raised was raised (kg/m^3).
 
     lambda and gamma go linearly in rho_max on BETWEEN_POINTS knots plus one at every knot of
     Pc(rho), each with c(lambda)^2 = Pc / (rho_max - lambda), so that the engine loaded to that
@@ -236,13 +236,19 @@ def knots_between(anchor_a, anchor_b, p_rho, p_value, envelope, c_start, lam_sta
     wherever c^2 exceeds dPc/drho, and the knots' chords come close to it where they are dense,
     so a segment without it is halved (up to REFINE_PASSES times; the engine check,
     openradioss_checks.check_lambda_newton, refuses what is left)."""
-    (ra, la, ga), (rb, lb, gb) = anchor_a, anchor_b
+    (ra, la, _), (rb, lb, _) = anchor_a, anchor_b
+    margin_end = LAMBDA_MARGIN
+    if fixed_end:   # towards RHOMAX_PLASTIC the margin shrinks to half of what c_solid^2
+        # exceeds Pc's slope by there (the starter's check wants it > 0), so that lambda can
+        # end at RHO_TMD
+        excess = np.interp(rb, p_rho, p_value) / ((rb - lb) * np.interp(rb, *envelope)) - 1.0
+        margin_end = min(LAMBDA_MARGIN, 0.5 * excess)
     r_knots = np.union1d(ra + (rb - ra) * np.arange(1, BETWEEN_POINTS) / BETWEEN_POINTS,
                          p_rho[(p_rho > ra) & (p_rho < rb)])
     r_knots = np.append(r_knots[r_knots < rb], rb)
     for _ in range(REFINE_PASSES):
         knots = _knots_at(r_knots, anchor_a, anchor_b, p_rho, p_value, envelope, c_start,
-                          lam_start, fixed_end)
+                          lam_start, fixed_end, margin_end)
         r_all, lam_all, c_all = ([ra] + [k[0] for k in knots], [la] + [k[1] for k in knots],
                                  [c_start] + [k[2] for k in knots])
         bad = [0.5 * (r_all[j] + r_all[j + 1]) for j in range(len(knots))
@@ -251,28 +257,21 @@ def knots_between(anchor_a, anchor_b, p_rho, p_value, envelope, c_start, lam_sta
         if not bad:
             break
         r_knots = np.union1d(r_knots, bad)   # rb stays the last
-    raised = [k[1] - k[4] for k in knots[:-1] if k[1] > k[4]]
-    return ([k[1] for k in knots], [k[2] for k in knots], [k[3] for k in knots],
-            (len(raised), max(raised, default=0.0)))
+    raises = [k[1] - k[4] for k in knots[:-1] if k[1] > k[4]]
+    return [k[1:4] for k in knots], raises
 
 
 def _knots_at(r_knots, anchor_a, anchor_b, p_rho, p_value, envelope, c_start, lam_start,
-              fixed_end):
+              fixed_end, margin_end):
     """(rho_max, lambda, c, gamma, the linear lambda) at each of r_knots (the last is anchor_b's
     rho_max); knots_between."""
     (ra, la, ga), (rb, lb, gb) = anchor_a, anchor_b
-    margin_end = LAMBDA_MARGIN
-    if fixed_end:   # towards RHOMAX_PLASTIC the margin shrinks to half of what c_solid^2
-        # exceeds Pc's slope by there (the starter's check wants it > 0), so that lambda can
-        # end at RHO_TMD
-        excess = np.interp(rb, p_rho, p_value) / ((rb - lb) * np.interp(rb, *envelope)) - 1.0
-        margin_end = min(LAMBDA_MARGIN, 0.5 * excess)
     knots = []
     c_previous, lam_previous = c_start, lam_start
     for r in r_knots:
         w = (r - ra) / (rb - ra)
         pc = float(np.interp(r, p_rho, p_value))
-        linear = la + w * (lb - la)
+        linear = lb if r == rb else la + w * (lb - la)
         if r == rb and fixed_end:
             lw, cw = lb, float(np.sqrt(pc / (rb - lb))) if rb > lb else np.inf
         else:
@@ -312,8 +311,7 @@ def law133_functions(tables) -> Law133Functions:
     meet = compaction_meets_solid_line(p_rho, p_value, rho_tmd, c_solid)
     envelope = slope_envelope(p_rho, p_value)
     fits, left_out = [], []
-    lam, c, gam = [], [], []           # the knots of c(lambda), gamma(lambda)
-    raised, most = 0, 0.0
+    knots, raises = [], []             # c(lambda), gamma(lambda): (lambda, c, gamma)
     for k, (rm, rz) in enumerate(zip(tables.branch_rho_max, tables.branch_rho_zero)):
         if rm >= meet:
             left_out.append((float(rm), f"at or above {meet:.6g} kg/m^3, where the compaction "
@@ -326,45 +324,42 @@ def law133_functions(tables) -> Law133Functions:
                               "Pc > 0 and a zero-pressure density below rho_max")
         fit = partial(fit_branch, tables.shape_s, tables.shape_f[k], rm, rz, pressure=pc,
                       c_file=float(tables.sound_speed_at(rm)))
-        slope = float(np.interp(rm, *envelope))
-        lam_b = max(float(rz), _lambda_floor(rm, pc, slope, 0.0, -np.inf))
-        new = ([], [], [], (0, 0.0))
+        lam_b = max(float(rz), _lambda_floor(rm, pc, float(np.interp(rm, *envelope)), 0.0,
+                                             -np.inf))
+        branch, between, found_raises = fit(lam=lam_b), [], []
         if fits:   # the knots from the previous branch; the last is this branch, raised
             b = fits[-1]
-            new = knots_between((b.rho_max, b.lam, b.gamma), (rm, lam_b, fit(lam=lam_b).gamma),
-                                p_rho, p_value, envelope, c[-1], lam[-1])
-            lam_b = new[0][-1]
-            new = (new[0][:-1], new[1][:-1], new[2][:-1], new[3])
+            found, found_raises = knots_between(
+                (b.rho_max, b.lam, b.gamma), (rm, lam_b, branch.gamma), p_rho, p_value,
+                envelope, knots[-1][1], knots[-1][0])
+            *between, (lam_b, _, _) = found
         if lam_b >= rho_tmd:   # c(lambda) ends at (RHO_TMD, c_solid): lambda must stay below
             left_out.append((float(rm), f"its lambda {lam_b:.6g} kg/m^3 is at or above RHO_TMD "
                              f"{rho_tmd:.6g} kg/m^3 (the engine takes min(lambda, RHO_TMD): "
                              "the solid line)"))
             continue
-        fits.append(fit(lam=lam_b))
-        lam += new[0] + [fits[-1].lam]
-        c += new[1] + [fits[-1].c_secant]
-        gam += new[2] + [fits[-1].gamma]
-        raised, most = raised + new[3][0], max(most, new[3][1])
+        fits.append(branch if lam_b == branch.lam else fit(lam=lam_b))
+        knots += between + [(fits[-1].lam, fits[-1].c_secant, fits[-1].gamma)]
+        raises += found_raises
     if not fits:
         raise ExportError("openradioss: no unloading branch below where the compaction curve "
                           f"meets the solid line ({meet:.6g} kg/m^3); c(lambda) needs one")
     b = fits[-1]
-    new = knots_between((b.rho_max, b.lam, b.gamma), (meet, rho_tmd, 0.0), p_rho, p_value,
-                        envelope, c[-1], lam[-1], fixed_end=True)
-    lam += new[0]
-    c += new[1]
-    gam += new[2]
-    raised, most = raised + new[3][0], max(most, new[3][1])
+    found, found_raises = knots_between((b.rho_max, b.lam, b.gamma), (meet, rho_tmd, 0.0),
+                                        p_rho, p_value, envelope, knots[-1][1], knots[-1][0],
+                                        fixed_end=True)
+    knots += found
+    raises += found_raises
     if fits[0].lam > rho0:   # below the first branch: its c, gamma going to 0 at rho0
-        lam, c, gam = [rho0] + lam, [fits[0].c_secant] + c, [0.0] + gam
-    c_lam, c_value = np.array(lam), np.array(c)
+        knots.insert(0, (rho0, fits[0].c_secant, 0.0))
+    c_lam, c_value, g_value = (np.array(v, dtype=float) for v in zip(*knots))
 
     strength = granular_strength(tables)
     return Law133Functions(
         rho0=rho0, rho_tmd=rho_tmd, c_solid=c_solid, p_rho=p_rho, p_value=p_value,
         foot=foot, p_error=p_error, c_lam=c_lam, c_value=c_value, g_lam=c_lam.copy(),
-        g_value=np.array(gam), shear_rho=strength.shear_density,
+        g_value=g_value, shear_rho=strength.shear_density,
         shear_value=strength.shear_modulus, yield_p=strength.yield_pressure,
         yield_value=strength.yield_stress, nu=strength.poisson_ratio, branches=fits,
         left_out=left_out, rhomax_plastic=meet, strength_lines=strength.lines,
-        extended_to=extended_to, between_raised=(raised, most))
+        extended_to=extended_to, between_raised=(len(raises), max(raises, default=0.0)))
