@@ -73,7 +73,7 @@ from ._fields import real_field
 from ._header import comment_lines
 from ._registry import ExportError, Exporter, register
 from .openradioss_checks import check_functions
-from .openradioss_tables import LAMBDA_MARGIN, law133_functions
+from .openradioss_tables import LAMBDA_MARGIN, extension_slope, law133_functions
 
 INVERS = 2026
 #: /FUNCT identifiers: Pc(rho), c(lambda), gamma(lambda), G(rho), Y(P), the piston's velocity
@@ -181,11 +181,8 @@ def starter_lines(tables, fn, system, meta, run) -> list[str]:
     ]
     if fn.extended_to is not None:
         rho_last = tables.last_simulated_density
-        slope = float(np.interp(fn.extended_to, fn.p_rho, fn.p_value)
-                      - np.interp(rho_last, fn.p_rho, fn.p_value)) / (fn.extended_to - rho_last)
-        bulk = tables.bulk_modulus / rho_last
-        why = ("the grains' bulk response K / rho there (the curve's own is steeper)"
-               if slope >= bulk * (1 - 1e-12) else "the curve's own last slope")
+        # the knots below rho_last are the table's, so this is the slope meet_extension took
+        slope, why = extension_slope(fn.p_rho, fn.p_value, rho_last, tables.bulk_modulus)
         lines += [
             f"# Pc(rho) above the last simulated density {d(rho_last):.6E} (pores left there): "
             "straight on,",

@@ -178,13 +178,7 @@ def meet_extension(p_rho, p_value, rho_last, rho_tmd, bulk_modulus):
     if not gap > 0:
         return p_rho, p_value, None
     x = np.asarray(p_rho, float)
-    # the secant over at least OWN_SLOPE_SPAN: a knot just below rho_last (a branch's rho_max)
-    # leaves a last segment too short to give the curve's slope
-    before = x[x <= (1.0 - OWN_SLOPE_SPAN) * rho_last]
-    slope = bulk_modulus / rho_last
-    if before.size:
-        own = (p_last - float(np.interp(before[-1], p_rho, p_value))) / (rho_last - before[-1])
-        slope = min(slope, own) if own > 0 else slope
+    slope, _ = extension_slope(p_rho, p_value, rho_last, bulk_modulus)
     meet = rho_last + gap / (c2 - slope)
     if meet > (1.0 + MAX_EXTENSION) * rho_last:
         raise ExportError(
@@ -196,6 +190,24 @@ def meet_extension(p_rho, p_value, rho_last, rho_tmd, bulk_modulus):
     x = np.concatenate([x[x < rho_last], [rho_last], x[(x > rho_last) & (x < meet)], [meet]])
     y = np.where(x <= rho_last, np.interp(x, p_rho, p_value), p_last + slope * (x - rho_last))
     return x, y, float(meet)
+
+
+def extension_slope(p_rho, p_value, rho_last, bulk_modulus) -> tuple[float, str]:
+    """The slope of Pc(rho) beyond the last simulated density (meet_extension), and what it
+    is: the curve's own last slope, the secant over at least OWN_SLOPE_SPAN below rho_last (a
+    knot just below it, a branch's rho_max, leaves a last segment too short to give it),
+    capped at the grains' bulk response K / rho_last."""
+    x = np.asarray(p_rho, float)
+    before = x[x <= (1.0 - OWN_SLOPE_SPAN) * rho_last]
+    bulk = bulk_modulus / rho_last
+    if before.size:
+        own = ((float(np.interp(rho_last, p_rho, p_value))
+                - float(np.interp(before[-1], p_rho, p_value))) / (rho_last - before[-1]))
+        if 0 < own <= bulk:
+            return own, "the curve's own last slope"
+        if own > bulk:
+            return bulk, "the grains' bulk response K / rho there (the curve's own is steeper)"
+    return bulk, "the grains' bulk response K / rho there (the curve has no rising slope there)"
 
 
 def slope_envelope(x, y):
