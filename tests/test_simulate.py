@@ -127,7 +127,11 @@ def _small_config(**simulation):
 #   nodal-pressure element they close by 2760 kg/m^3, and then the grains interpenetrate
 #   instead (their volume exceeds the box's by 5 % at 2950) while no surface node lies deeper
 #   than 0.02 h inside another grain: the faceted surfaces cross between their nodes, which
-#   node-to-surface contact cannot see (validation/results/calibration_converged/).
+#   node-to-surface contact cannot see (validation/results/calibration_converged/). The
+#   edge-to-edge pass (contact.edge_to_edge) stops that
+#   (test_grains_beyond_closure_do_not_overlap_with_the_edge_pass), but pores still close
+#   over 2680-2750 kg/m^3 with either element (1.3 -> 1.1 % of the box with the nodal one):
+#   this test still fails with it (validation/contact_closure.py --edges).
 #   The slope of an *unloading* there is the solid's
 #   (test_the_solid_slope_beyond_closure_is_the_solids): pores do not reopen.
 # * unloading is not purely elastic: with the quasi-static stairs 5.9 % (rho_max 2023) and 23 %
@@ -183,6 +187,36 @@ def test_the_solid_slope_beyond_closure_is_the_solids(tmp_path):
     assert speed.error < 0.03 * c_solid
     # the static tangent of the same state (no stairs) gives the solid's slope too
     assert branch.attrs["top_tangent_sound_speed_m_s"] == pytest.approx(c_solid, rel=0.03)
+
+
+@pytest.mark.slow
+def test_grains_beyond_closure_do_not_overlap_with_the_edge_pass():
+    """Matter does not overlap: loaded past the solid's density (2850 kg/m^3), the grains'
+    summed volume stays within the box, and the wall pressure is the box average of the
+    grains' stress (at rest, the mean stress theorem). Node-to-surface contact alone lets
+    faceted surfaces cross between their nodes, and the nodal-pressure tet's grains then
+    exceed the box by about 2 % (validation/contact_closure.py --edges); the edge-to-edge pass
+    (fem/contact/edges.py) pushes crossed edges apart."""
+    cfg = load_config("draft", overrides={
+        "mesh": {"elements_per_box": 12, "cache": False, "processes": 1},
+        "fem": {"output_steps": 20, "mass_scaling": 0.0, "element": "tet4_nodal_pressure",
+                "nodal_pressure_stabilization": 0.0},
+        "contact": {"edge_to_edge": True},
+        "simulation": {"target_density": 2850.0, "rho_max": [2850.0], "strain_rate": 2.0e4}})
+    mesh = mesh_packing(_cubic_packing(), cfg.mesh)
+    solver = sm.RunContext.of(mesh, cfg).new_solver(
+        sm.loading_programme(cfg.simulation, mesh.box_length))
+    solver.run(StopWhen(density_at_least=2850.0))
+    state = solver.state
+    volumes = np.abs(np.einsum("ij,ij->i", np.cross(
+        state.x[mesh.tets[:, 1]] - state.x[mesh.tets[:, 0]],
+        state.x[mesh.tets[:, 2]] - state.x[mesh.tets[:, 0]]),
+        state.x[mesh.tets[:, 3]] - state.x[mesh.tets[:, 0]])) / 6.0
+    box = solver.box_volume()
+    assert volumes.sum() <= box
+    mean_stress = -(state.stress[0] + state.stress[1] + state.stress[2]).dot(volumes) / 3.0
+    assert solver.pressure() == pytest.approx(mean_stress / box, rel=0.03)
+    assert solver.history.last_row()["balance_error"] < 0.02
 
 
 @pytest.mark.slow

@@ -8,6 +8,13 @@ compression, the pores and the grains' overlap (point sampling), and the contact
 
     python validation/contact_closure.py                      # cubic and draft at L/12, ~5 min
     python validation/contact_closure.py --draft-sizes 12,24  # + the draft at L/24, ~25 min
+    python validation/contact_closure.py --edges              # edge-to-edge pass on and off
+
+``--edges`` compares, for tet4 and the nodal-pressure tet, node-to-surface contact alone with
+the edge-to-edge pass added (porous_eos/fem/contact/edges.py): one loading of the cubic
+packing at L/12 to 2900 kg/m^3 (pores, overlap, the flattest tet, the loading's slope against
+the solid's) and c(rho_max = 2850) of each on the cubic and the draft RVE (``--draft-sizes``;
+beyond L/12 with the edge pass only). A run that fails says so in its row.
 
 Cases are (penalty_scale, max_omega_dt); fem.time_step_safety is the largest the cap allows,
 at most 0.9 (porous_eos.fem.contact.time_step_factor).
@@ -26,6 +33,7 @@ from scipy.spatial import cKDTree
 
 from porous_eos import simulate as sm
 from porous_eos.config import load_config
+from porous_eos.errors import SimulationError
 from porous_eos.fem.contact import time_step_factor
 from porous_eos.fem.element.tets import tet_volumes
 from porous_eos.fem.state import StopWhen
@@ -62,8 +70,11 @@ def case_config(model: str, size: int, scale: float, beta: float, **extra):
     return load_config("draft", overrides=over)
 
 
-def unloading_speed(model: str, size: int, scale: float, beta: float) -> str:
-    cfg = case_config(model, size, scale, beta)
+def unloading_speed(model: str, size: int, scale: float, beta: float, label: str = "",
+                    **extra) -> str:
+    """One table row: c(rho_max) of an RVE against sqrt(K/rho_max). ``label``: the columns
+    between h and rho_max (default the penalty's)."""
+    cfg = case_config(model, size, scale, beta, **extra)
     packing = cubic_packing() if model == "cubic" else pack(cfg.packing)
     mesh = mesh_packing(packing, cfg.mesh)
     start = time.perf_counter()
@@ -74,7 +85,8 @@ def unloading_speed(model: str, size: int, scale: float, beta: float) -> str:
                                cfg.fit.sound_speed_min_points)
     c_solid = math.sqrt(cfg.material.bulk_modulus / branch.rho_max)
     steps = branches.loading.attrs.get("steps", float("nan"))
-    return (f"| {model} | L/{size} | {scale:g} | {beta:g} | {cfg.fem.time_step_safety:g} | "
+    label = label or f"{scale:g} | {beta:g} | {cfg.fem.time_step_safety:g}"
+    return (f"| {model} | L/{size} | {label} | "
             f"{branch.rho_max:.0f} | {branch.pressure[0] / 1e6:.0f} | {speed.c:.0f} ± "
             f"{speed.error:.0f} | {c_solid:.0f} | {speed.c / c_solid - 1:+.1%} | {steps} | "
             f"{time.perf_counter() - start:.0f} s |")
@@ -129,12 +141,89 @@ def volume_split(scale: float, beta: float, size: int = 12):
               f"{np.sum(gap * area) / box:.2%} |", flush=True)
 
 
+#: (element, fem.nodal_pressure_stabilization, contact.edge_to_edge)
+EDGE_MODELS = (("tet4", 0.0, False), ("tet4", 0.0, True), ("tet4_nodal_pressure", 0.0, False),
+               ("tet4_nodal_pressure", 0.0, True), ("tet4_nodal_pressure", 0.05, True))
+
+
+def _edge_case(element: str, stabilization: float, edges: bool) -> dict:
+    return {"fem": {"element": element, "nodal_pressure_stabilization": stabilization},
+            "contact": {"edge_to_edge": edges}}
+
+
+def _edge_label(element: str, stabilization: float, edges: bool) -> str:
+    name = element if element == "tet4" else f"nodal pressure {stabilization:g}"
+    return f"{name} | {'on' if edges else 'off'}"
+
+
+def edge_loading(element: str, stabilization: float, edges: bool, size: int = 12):
+    """One loading of the cubic packing to 2900 kg/m^3 with the edge pass on or off."""
+    extra = _edge_case(element, stabilization, edges)
+    extra["simulation"] = {"target_density": 2900.0}
+    cfg = case_config("cubic", size, 4.0, 1.4, **extra)
+    mesh = mesh_packing(cubic_packing(), cfg.mesh)
+    solver = sm.RunContext.of(mesh, cfg).new_solver(
+        sm.loading_programme(cfg.simulation, mesh.box_length))
+    tets, tet_body = mesh.tets, mesh.node_body[mesh.tets[:, 0]]
+    volume_0 = np.abs(tet_volumes(mesh.nodes, tets))
+    mass = volume_0.sum() * cfg.material.density
+    rng = np.random.default_rng(0)
+    start = time.perf_counter()
+    rows = []
+    for rho in (2700.0, 2750.0, 2800.0, 2850.0, 2900.0):
+        solver.run(StopWhen(density_at_least=rho))
+        state = solver.state
+        pores, overlap = occupancy(state.x, tets, tet_body, state.wall_lo, state.wall_hi, rng)
+        rows.append((mass / solver.box_volume(), solver.history.last_row()["pressure"], pores,
+                     overlap, float(np.min(tet_volumes(state.x, tets) / volume_0))))
+    (rho_a, p_a, *_), (rho_b, p_b, *_) = rows[-2], rows[-1]
+    slope_c = math.sqrt((p_b - p_a) / (rho_b - rho_a))
+    c_solid = math.sqrt(cfg.material.bulk_modulus / (0.5 * (rho_a + rho_b)))
+    label = _edge_label(element, stabilization, edges)
+    error = solver.history.last_row()["balance_error"]
+    for rho, p, pores, overlap, flattest in rows:
+        print(f"| {label} | {rho:.0f} | {p / 1e6:.0f} | {pores:.2%} | {overlap:.2%} | "
+              f"{flattest:.2f} |", flush=True)
+    print(f"| {label} | slope 2850-2900: c {slope_c:.0f} m/s, {slope_c / c_solid - 1:+.1%} "
+          f"against √(K/ρ); energy balance {error:.1e}; {solver.state.step} steps, "
+          f"{time.perf_counter() - start:.0f} s | | | | |", flush=True)
+
+
+def edge_study(draft_sizes):
+    print("\nOne loading of the cubic packing, L/12 (pores and overlap by point sampling; "
+          "the flattest tet's V/V0):\n")
+    print("| element | edge pass | ρ (kg/m³) | P (MPa) | pores | overlap | min V/V0 |")
+    print("|---|---|---|---|---|---|---|")
+    for model in EDGE_MODELS:
+        edge_loading(*model)
+    print("\nc(ρmax = 2850 kg/m³) by the quasi-static stairs:\n")
+    print("| RVE | h | element | edge pass | ρmax (kg/m³) | P(ρmax) (MPa) | c (m/s) | "
+          "√(K/ρmax) (m/s) | error | loading steps | wall |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for model, size in [("cubic", 12)] + [("draft", n) for n in draft_sizes]:
+        for case in EDGE_MODELS:
+            if size > 12 and not case[2]:
+                continue
+            label = _edge_label(*case)
+            try:
+                print(unloading_speed(model, size, 4.0, 1.4, label=label, **_edge_case(*case)),
+                      flush=True)
+            except SimulationError as error:   # the unguarded nodal-pressure tet may collapse
+                print(f"| {model} | L/{size} | {label} | failed: {error} | | | | | | |",
+                      flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--draft-sizes", default="12",
                         help="elements per box of the 20-grain draft cases (comma list)")
+    parser.add_argument("--edges", action="store_true",
+                        help="the edge-to-edge pass on and off (module docstring)")
     args = parser.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f}; {time.strftime('%Y-%m-%d %H:%M')}")
+    if args.edges:
+        edge_study([int(s) for s in args.draft_sizes.split(",")])
+        return
     print("\n| RVE | h | penalty_scale | max_omega_dt | time_step_safety | ρmax (kg/m³) | "
           "P(ρmax) (MPa) | c (m/s) | √(K/ρmax) (m/s) | error | loading steps | wall |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")

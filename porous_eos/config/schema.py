@@ -172,6 +172,12 @@ class ContactConfig:
     search_margin: float = spec(
         "broad-phase margin times h: candidate lists are rebuilt when a surface node has moved "
         "more than half of it since the last build", "-", min=0.0, min_exclusive=True, max=5.0)
+    edge_to_edge: bool = spec(
+        "also push apart crossed surface edges of different grains (porous_eos/fem/contact/"
+        "edges.py): faceted surfaces then cannot interleave between their nodes")
+    edge_penetration_limit: float = spec(
+        "edge-to-edge pass: the deepest crossing of two edges still pushed apart, times h",
+        "-", min=0.0, min_exclusive=True, max=1.0)
 
 
 @dataclass(frozen=True)

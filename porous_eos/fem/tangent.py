@@ -32,7 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .contact.stiffness import spring_stiffness
+from .contact.stiffness import edge_spring_stiffness, spring_stiffness
 from .element.stiffness import elastic_stiffness
 
 #: the diagonal's share added to the free block (module doc)
@@ -114,6 +114,10 @@ def wall_tangent(solver, strains=None) -> WallTangent:
             nodes, weights, k, k_tangential = term.springs(x, s.v)
             add(*spring_stiffness(x, nodes, weights, k, k_tangential))
             springs += len(k)
+        crossed = term.edge_springs(x) if hasattr(term, "edge_springs") else None
+        if crossed is not None:
+            add(*edge_spring_stiffness(x, *crossed))
+            springs += len(crossed[2])
 
     held = np.zeros(n, dtype=bool)
     wall_nodes = []          # per axis: (nodes on its low wall, on its high wall), held or not

@@ -34,6 +34,11 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   the solid's proven stable step) the squares add, and dt = s dt_solid is stable for
   s <= :func:`time_step_factor` (beta) = 1/sqrt(1 + beta^2/4): 0.819 for beta = 1.4 (the
   config refuses a larger ``fem.time_step_safety``).
+* **Edge to edge** (optional, ``contact.edge_to_edge``): two faceted surfaces can interleave
+  with every node of each outside the other (a ridge of one passing under a ridge of the
+  other between their nodes), which node-to-surface cannot see. The edge pass finds surface
+  edges of different bodies crossed that way and pushes them apart with a spring between
+  their closest points, as stiff as the nodes' (:mod:`.edges`). Frictionless.
 * **Friction** (optional, ``contact.friction`` = mu), applied at the node and at the face
   point, g apart (a couple g F_t, g << h, as in every node-to-segment scheme); the energy it
   dissipates is integrated into :attr:`GrainContact.friction_work`.
@@ -57,8 +62,9 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   sum over contacting nodes of their tributary area (a third of each adjacent surface triangle),
   halved because both sides of an interface carry contacting nodes.
 
-broad_phase finds the candidate pairs, narrow_phase evaluates the records each step, setup
-holds the once-per-mesh NumPy set-up; the results do not depend on either phase's shortcuts.
+broad_phase finds the candidate pairs, narrow_phase evaluates the records each step, edges
+the edge pass, setup holds the once-per-mesh NumPy set-up; the results do not depend on either
+phase's shortcuts.
 """
 
 from .grain_contact import ContactStats, GrainContact

@@ -10,6 +10,8 @@ import numba
 import numpy as np
 
 from .broad_phase import build_candidates, surface_travel, triangle_moves
+from .edges import (build_edge_pairs, edge_springs, evaluate_edge_pairs, scatter_edge_forces,
+                    surface_edges)
 from .narrow_phase import narrow_phase, new_records, scatter_forces
 from .setup import face_stiffness, surface_arrays, surface_element_size, tributary_areas
 
@@ -21,8 +23,9 @@ class ContactStats:
     contact_nodes: int       # distinct surface nodes in contact with some other body
     area: float              # m^2, tributary area of contacting nodes / 2 (both sides counted)
     records: int             # active node-body springs (a node may touch several bodies)
-    energy: float            # J, penalty energy 1/2 k g^2 summed
+    energy: float            # J, penalty energy 1/2 k g^2 summed (edge springs included)
     rebuilds: int            # broad-phase builds so far
+    edge_records: int = 0    # crossed edge pairs pushed apart (contact/edges.py)
 
 
 class GrainContact:
@@ -50,6 +53,11 @@ class GrainContact:
         self.stick_ratio = float(config.friction_stiffness) \
             if self.friction > 0.0 and config.friction_law == "spring" else 0.0
         self._stick_restored = None       # a checkpoint's stick forces, for the next build
+        #: the edge-to-edge pass (contact/edges.py), None when off
+        self.edges = surface_edges(tris, tri_body, self.surface.k_node,
+                                   self.surface.node_inv_mass) if config.edge_to_edge else None
+        self.edge_reach = config.edge_penetration_limit * self.element_size
+        self.edge_records = 0
         self.set_solid_time_step(dt_solid)
         self.rebuilds = 0
         self.records = 0
@@ -97,6 +105,10 @@ class GrainContact:
         if carried is not None and len(carried[0]):
             self._place_stick_forces(*carried)
         self.snode_area = tributary_areas(x, s.tris, s.snode_index)
+        if self.edges is not None:
+            # the node lists' validity rule holds for segments too (edges.py)
+            self.edge_pairs = build_edge_pairs(x, self.edges, self.edge_reach + self.margin,
+                                               self._cap_coeff)
         self._x_build = x[s.snodes]
         self._x_last = self._x_build.copy()
         self.snode_moved = np.zeros(len(s.snodes))
@@ -166,10 +178,39 @@ class GrainContact:
                      self.travel, self.stick_ratio, dt)
         energy, power, self.records = scatter_forces(force, self.surface, self.cand, self.rec,
                                                      self.stick_ratio)
+        if self.edges is not None:
+            energy += self._edge_forces(x, force, self.edge_pairs)
         self.energy = energy
         self.friction_power = power
         self.friction_work += power * dt
         return energy
+
+    def _evaluate_edges(self, x, pairs, travel=np.inf):
+        e = self.edges
+        if not self.coherence_skip:
+            pairs.clear_until.fill(-np.inf)
+        evaluate_edge_pairs(x, self.surface.tris, e.nodes, e.faces, pairs.pairs, pairs.k,
+                            self.edge_reach ** 2, pairs.active, pairs.st, pairs.f,
+                            pairs.energy, travel, pairs.clear_until)
+
+    def _edge_forces(self, x, force, pairs) -> float:
+        """Evaluate the edge pairs at x and add their forces into ``force``; their energy (J)."""
+        self._evaluate_edges(x, pairs, self.travel)
+        energy, self.edge_records = scatter_edge_forces(force, self.edges.nodes, pairs.pairs,
+                                                        pairs.active, pairs.st, pairs.f,
+                                                        pairs.energy)
+        return energy
+
+    def edge_springs(self, x):
+        """The crossed edge pairs at positions x as springs of the static tangent, found into
+        fresh lists (the term is left as it was): (nodes (n, 4), coefficients (n, 4), k (n,)
+        N/m), see :func:`.edges.edge_springs`; None when the edge pass is off."""
+        if self.edges is None:
+            return None
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        pairs = build_edge_pairs(x, self.edges, self.edge_reach, self._cap_coeff)
+        self._evaluate_edges(x, pairs)
+        return edge_springs(self.edges, pairs)
 
     def springs(self, x, v):
         """The springs active at positions x, velocities v, found as :meth:`add_forces` finds
@@ -231,7 +272,7 @@ class GrainContact:
         return ContactStats(body_pairs=int(pairs), contact_nodes=len(snode),
                             area=float(self.snode_area[snode].sum() / 2.0) if len(snode) else 0.0,
                             records=int(active.sum()), energy=float(self.energy),
-                            rebuilds=self.rebuilds)
+                            rebuilds=self.rebuilds, edge_records=int(self.edge_records))
 
     def contacts(self):
         """Active records as (surface node, triangle, gap m, k N/m), sorted by (node, body):

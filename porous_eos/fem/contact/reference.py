@@ -197,3 +197,62 @@ def broad_phase_pairs(x, tris, tri_body, snodes, snode_body, inflate):
         near = (np.sum((q - p) ** 2, axis=1) <= inflate * inflate) & (tri_body != body)
         pairs.update((int(node), int(t)) for t in np.flatnonzero(near))
     return pairs
+
+
+def edge_contact_forces(x, tris, tri_body, k_node, node_inv_mass, dt_solid, beta, reach):
+    """The edge-to-edge pass of contact/edges.py, brute force over every pair of surface edges
+    of different bodies: (forces (n_nodes, 3) N, energy J, number of crossed pairs). The
+    weight's ramps written out: ends from 1 to 2 |d|, planes from |d| / 4 to |d| / 2."""
+    x = np.asarray(x, dtype=np.float64)
+    tris = np.asarray(tris)
+    ends = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    faces = np.tile(np.arange(len(tris)), 3)
+    edges = {}
+    for (i, j), t in zip(map(tuple, ends), faces):
+        edges.setdefault((i, j), []).append(t)
+    keys = list(edges)
+    normal = np.cross(x[tris[:, 1]] - x[tris[:, 0]], x[tris[:, 2]] - x[tris[:, 0]])
+    unit = normal / np.linalg.norm(normal, axis=1)[:, None]
+    force = np.zeros_like(x)
+    energy, crossed = 0.0, 0
+    for m, (a0, a1) in enumerate(keys):
+        for b0, b1 in keys[m + 1:]:
+            fa, fb = edges[(a0, a1)], edges[(b0, b1)]
+            if tri_body[fa[0]] == tri_body[fb[0]]:
+                continue
+            d1, d2, r = x[a1] - x[a0], x[b1] - x[b0], x[a0] - x[b0]
+            aa, ee, bb = d1 @ d1, d2 @ d2, d1 @ d2
+            denom = aa * ee - bb * bb
+            if denom <= 1e-6 * aa * ee:
+                continue
+            s = (bb * (d2 @ r) - (d1 @ r) * ee) / denom
+            t = (aa * (d2 @ r) - bb * (d1 @ r)) / denom
+            if not (0.0 < s < 1.0 and 0.0 < t < 1.0):
+                continue
+            pa, pb = x[a0] + s * d1, x[b0] + t * d2
+            d = pb - pa
+            if d @ d > reach * reach:
+                continue
+            gap = np.sqrt(d @ d)
+            if gap == 0.0:
+                continue
+            below = min([-(pb - x[tris[f, 0]]) @ unit[f] for f in fa]
+                        + [-(pa - x[tris[f, 0]]) @ unit[f] for f in fb])
+            end_ratio = min(min(s, 1 - s) * np.sqrt(aa), min(t, 1 - t) * np.sqrt(ee)) / gap
+            weight = np.clip(end_ratio - 1.0, 0.0, 1.0) * np.clip(4.0 * below / gap - 1.0,
+                                                                  0.0, 1.0)
+            if weight <= 0.0:
+                continue
+            k = min(k_node[a0], k_node[a1], k_node[b0], k_node[b1])
+            if dt_solid is not None:
+                inv_m = max(node_inv_mass[a0], node_inv_mass[a1]) \
+                    + max(node_inv_mass[b0], node_inv_mass[b1])
+                k = min(k, beta ** 2 / (2.0 * dt_solid ** 2 * inv_m))
+            k *= weight
+            for node, w in ((a0, 1.0 - s), (a1, s)):
+                force[node] += w * k * d
+            for node, w in ((b0, 1.0 - t), (b1, t)):
+                force[node] -= w * k * d
+            energy += 0.5 * k * (d @ d)
+            crossed += 1
+    return force, energy, crossed

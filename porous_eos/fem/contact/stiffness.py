@@ -11,6 +11,9 @@ with the elements' initial-stress part. Friction's stick springs (the spring law
 relative move across u = (q - p) / |q - p|: they add k_t (I - u u^T), k_t their stiffness, to
 every spring in contact (at the start of an unloading every contact sticks). The velocity law
 adds nothing: its force follows the sliding velocity, and a state at rest has none.
+A crossed edge pair (contact/edges.py) is a spring on d = p_B - p_A = sum_i c_i x_i over the
+two edges' four nodes: it adds k c_a c_b n n^T, n = d / |d| (the closest points slide along
+their edges).
 """
 
 from __future__ import annotations
@@ -52,5 +55,15 @@ def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: n
     if k_tangential is not None:
         spring += k_tangential[:, None, None] * (np.eye(3) - np.einsum("ri,rj->rij", n, n))
     coef = np.column_stack([-np.ones(len(k)), weights])
+    blocks = np.einsum("ra,rb->rab", coef, coef)[:, :, :, None, None] * spring[:, None, None]
+    return block_triplets(nodes, blocks)
+
+
+def edge_spring_stiffness(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, k: np.ndarray):
+    """COO triplets (N/m) of crossed-edge springs: ``nodes`` (n, 4) the two edges' ends,
+    ``coef`` (n, 4) with d = sum_i c_i x_i, ``k`` (n,) N/m (contact/edges.py)."""
+    d = np.einsum("ri,rij->rj", coef, x[nodes])
+    n = d / np.maximum(np.linalg.norm(d, axis=1), np.finfo(float).tiny)[:, None]
+    spring = k[:, None, None] * np.einsum("ri,rj->rij", n, n)
     blocks = np.einsum("ra,rb->rab", coef, coef)[:, :, :, None, None] * spring[:, None, None]
     return block_triplets(nodes, blocks)

@@ -12,3 +12,5 @@ contact:
   friction_velocity: 1.0e-3 # m/s, regularisation of the velocity law
   penetration_limit: 0.5    # deepest penetration still in contact, times h
   search_margin: 0.3        # broad-phase margin, times h
+  edge_to_edge: false        # edge-to-edge pass off: the presets' calibrations were made without it
+  edge_penetration_limit: 0.1  # deepest edge crossing pushed apart, times h (crossings stay ~0.002 h)
