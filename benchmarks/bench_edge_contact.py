@@ -60,7 +60,7 @@ def main():
     print(stamp())
     # numba compiles each kernel on its first call: a short run first, so that neither timed
     # run pays for it
-    loading(8, 1700.0, True)
+    loading(13, 1700.0, True)
     runs = {edges: loading(args.elements_per_box, args.target, edges) for edges in (False, True)}
     print(f"\nstandard packing, nodal-pressure tet, L/{args.elements_per_box}, loaded to "
           f"{args.target:.0f} kg/m^3 ({runs[False]['tets']} tets)\n")
