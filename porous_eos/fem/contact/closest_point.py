@@ -80,3 +80,12 @@ def _distance2(x, tris, t, px, py, pz):
     """Squared closest-point distance from p to triangle t."""
     _, _, _, qx, qy, qz = _closest_point(x, tris, t, px, py, pz)
     return (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
+
+
+@njit(cache=True, error_model="numpy")
+def face_normal(x, a, b, c):
+    """(x_b - x_a) x (x_c - x_a) of the triangle (a, b, c): its right-hand normal, of length
+    twice its area (m^2)."""
+    e1x, e1y, e1z = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
+    e2x, e2y, e2z = x[c, 0] - x[a, 0], x[c, 1] - x[a, 1], x[c, 2] - x[a, 2]
+    return e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x

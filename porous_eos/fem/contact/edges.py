@@ -49,6 +49,8 @@ import numpy as np
 from numba import njit, prange
 from scipy.spatial import cKDTree
 
+from .closest_point import face_normal
+
 #: 1 - cos^2 of the angle below which two edges count as parallel (left to node-to-surface)
 PARALLEL_SINE2 = 1e-6
 #: a crossing's weight ramps from 0 to 1 as (distance of p_A, p_B from their ends) / |d| goes
@@ -103,17 +105,29 @@ def surface_edges(tris, tri_body, k_node, node_inv_mass) -> SurfaceEdges:
 
 
 @njit(cache=True, error_model="numpy")
-def segment_distance2(x, a0, a1, b0, b1):
-    """Squared distance (m^2) of the segments x[a0] x[a1] and x[b0] x[b1] (Ericson 2005,
-    5.1.9); scalar arithmetic, no temporary arrays (it runs once per pair and step)."""
+def _dots(x, a0, a1, b0, b1):
+    """With d1 = x_a1 - x_a0, d2 = x_b1 - x_b0, r = x_a0 - x_b0: d1.d1, d1.d2, d1.r, d2.d2,
+    d2.r, the products that place the closest points of the two lines (Ericson 2005, 5.1.9)."""
     d1x, d1y, d1z = x[a1, 0] - x[a0, 0], x[a1, 1] - x[a0, 1], x[a1, 2] - x[a0, 2]
     d2x, d2y, d2z = x[b1, 0] - x[b0, 0], x[b1, 1] - x[b0, 1], x[b1, 2] - x[b0, 2]
     rx, ry, rz = x[a0, 0] - x[b0, 0], x[a0, 1] - x[b0, 1], x[a0, 2] - x[b0, 2]
-    a = d1x * d1x + d1y * d1y + d1z * d1z
-    e = d2x * d2x + d2y * d2y + d2z * d2z
-    f = d2x * rx + d2y * ry + d2z * rz
-    c = d1x * rx + d1y * ry + d1z * rz
-    b = d1x * d2x + d1y * d2y + d1z * d2z
+    return (d1x * d1x + d1y * d1y + d1z * d1z, d1x * d2x + d1y * d2y + d1z * d2z,
+            d1x * rx + d1y * ry + d1z * rz, d2x * d2x + d2y * d2y + d2z * d2z,
+            d2x * rx + d2y * ry + d2z * rz)
+
+
+@njit(cache=True, error_model="numpy")
+def _point_on(x, a0, a1, s):
+    """x_a0 + s (x_a1 - x_a0)."""
+    return (x[a0, 0] + s * (x[a1, 0] - x[a0, 0]), x[a0, 1] + s * (x[a1, 1] - x[a0, 1]),
+            x[a0, 2] + s * (x[a1, 2] - x[a0, 2]))
+
+
+@njit(cache=True, error_model="numpy")
+def segment_distance2(x, a0, a1, b0, b1):
+    """Squared distance (m^2) of the segments x[a0] x[a1] and x[b0] x[b1] (Ericson 2005,
+    5.1.9); scalar arithmetic, no temporary arrays (it runs once per pair and step)."""
+    a, b, c, e, f = _dots(x, a0, a1, b0, b1)
     denom = a * e - b * b
     s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > 0.0 else 0.0
     t = (b * s + f) / e
@@ -123,10 +137,9 @@ def segment_distance2(x, a0, a1, b0, b1):
     elif t > 1.0:
         t = 1.0
         s = min(1.0, max(0.0, (b - c) / a))
-    wx = rx + s * d1x - t * d2x
-    wy = ry + s * d1y - t * d2y
-    wz = rz + s * d1z - t * d2z
-    return wx * wx + wy * wy + wz * wz
+    pax, pay, paz = _point_on(x, a0, a1, s)
+    pbx, pby, pbz = _point_on(x, b0, b1, t)
+    return (pax - pbx) ** 2 + (pay - pby) ** 2 + (paz - pbz) ** 2
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -180,12 +193,8 @@ def _ramp(u):
 def _height(x, tris, t, px, py, pz):
     """(p - a) . n of triangle t, a its first vertex, n its outward unit normal: negative
     when p lies behind its plane (m)."""
-    a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-    e1x, e1y, e1z = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
-    e2x, e2y, e2z = x[c, 0] - x[a, 0], x[c, 1] - x[a, 1], x[c, 2] - x[a, 2]
-    nx = e1y * e2z - e1z * e2y
-    ny = e1z * e2x - e1x * e2z
-    nz = e1x * e2y - e1y * e2x
+    a = tris[t, 0]
+    nx, ny, nz = face_normal(x, a, tris[t, 1], tris[t, 2])
     return ((px - x[a, 0]) * nx + (py - x[a, 1]) * ny + (pz - x[a, 2]) * nz) \
         / np.sqrt(nx * nx + ny * ny + nz * nz)
 
@@ -207,14 +216,7 @@ def evaluate_edge_pairs(x, tris, ends, faces, pairs, k, reach2, active, st, f, e
         clear_until[r] = -np.inf
         ea, eb = pairs[r, 0], pairs[r, 1]
         a0, a1, b0, b1 = ends[ea, 0], ends[ea, 1], ends[eb, 0], ends[eb, 1]
-        d1x, d1y, d1z = x[a1, 0] - x[a0, 0], x[a1, 1] - x[a0, 1], x[a1, 2] - x[a0, 2]
-        d2x, d2y, d2z = x[b1, 0] - x[b0, 0], x[b1, 1] - x[b0, 1], x[b1, 2] - x[b0, 2]
-        rx, ry, rz = x[a0, 0] - x[b0, 0], x[a0, 1] - x[b0, 1], x[a0, 2] - x[b0, 2]
-        aa = d1x * d1x + d1y * d1y + d1z * d1z
-        ee = d2x * d2x + d2y * d2y + d2z * d2z
-        bb = d1x * d2x + d1y * d2y + d1z * d2z
-        cc = d1x * rx + d1y * ry + d1z * rz
-        ff = d2x * rx + d2y * ry + d2z * rz
+        aa, bb, cc, ee, ff = _dots(x, a0, a1, b0, b1)
         denom = aa * ee - bb * bb
         if denom <= PARALLEL_SINE2 * aa * ee:
             continue
@@ -226,8 +228,8 @@ def evaluate_edge_pairs(x, tris, ends, faces, pairs, k, reach2, active, st, f, e
             if g > reach:
                 clear_until[r] = travel + 0.5 * (g - reach)
             continue
-        pax, pay, paz = x[a0, 0] + s * d1x, x[a0, 1] + s * d1y, x[a0, 2] + s * d1z
-        pbx, pby, pbz = x[b0, 0] + t * d2x, x[b0, 1] + t * d2y, x[b0, 2] + t * d2z
+        pax, pay, paz = _point_on(x, a0, a1, s)
+        pbx, pby, pbz = _point_on(x, b0, b1, t)
         dx, dy, dz = pbx - pax, pby - pay, pbz - paz
         g2 = dx * dx + dy * dy + dz * dz
         if g2 > reach2:

@@ -10,6 +10,7 @@ from numba import njit
 
 from ...config.schema import time_step_factor  # noqa: F401 (the config checks it; one home)
 from ..element import tet_volumes
+from .closest_point import face_normal
 
 
 class Surface(NamedTuple):
@@ -91,11 +92,7 @@ def tributary_areas(x, tris, snode_index):
     area = np.zeros(snode_index.max() + 1 if snode_index.shape[0] else 0)
     for t in range(tris.shape[0]):
         a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        e1x, e1y, e1z = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
-        e2x, e2y, e2z = x[c, 0] - x[a, 0], x[c, 1] - x[a, 1], x[c, 2] - x[a, 2]
-        nx = e1y * e2z - e1z * e2y
-        ny = e1z * e2x - e1x * e2z
-        nz = e1x * e2y - e1y * e2x
+        nx, ny, nz = face_normal(x, a, b, c)
         third = math.sqrt(nx * nx + ny * ny + nz * nz) / 6.0
         area[snode_index[a]] += third
         area[snode_index[b]] += third
