@@ -19,6 +19,7 @@ from porous_eos.simulate.unloading import equilibrium, quasi_static
 from porous_eos.errors import UserError
 from porous_eos.fem.solver import FemSolver
 from porous_eos.fit import branch_sound_speed, tangent_sound_speed
+from porous_eos.fem.element.tets import tet_volumes
 from porous_eos.fem.state import StopWhen
 from porous_eos.fem.walls import WallProgramme
 from porous_eos.meshing import mesh_packing
@@ -208,10 +209,7 @@ def test_grains_beyond_closure_do_not_overlap_with_the_edge_pass():
         sm.loading_programme(cfg.simulation, mesh.box_length))
     solver.run(StopWhen(density_at_least=2850.0))
     state = solver.state
-    volumes = np.abs(np.einsum("ij,ij->i", np.cross(
-        state.x[mesh.tets[:, 1]] - state.x[mesh.tets[:, 0]],
-        state.x[mesh.tets[:, 2]] - state.x[mesh.tets[:, 0]]),
-        state.x[mesh.tets[:, 3]] - state.x[mesh.tets[:, 0]])) / 6.0
+    volumes = np.abs(tet_volumes(state.x, mesh.tets))
     box = solver.box_volume()
     assert volumes.sum() <= box
     mean_stress = -(state.stress[0] + state.stress[1] + state.stress[2]).dot(volumes) / 3.0

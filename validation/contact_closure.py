@@ -107,15 +107,22 @@ def occupancy(x, tets, tet_body, lo, hi, rng, n=60000, k=24):
     return float(np.mean(count == 0)), float(np.mean(count >= 2))
 
 
-def volume_split(scale: float, beta: float, size: int = 12):
-    """One loading of the cubic packing to 2950 kg/m^3, stopped every 50 kg/m^3."""
-    cfg = case_config("cubic", size, scale, beta, simulation={"target_density": 2950.0})
+def cubic_loading(cfg):
+    """The cubic packing's tets, each tet's body and initial volume (m^3), and a loading
+    solver for ``cfg``."""
     mesh = mesh_packing(cubic_packing(), cfg.mesh)
     solver = sm.RunContext.of(mesh, cfg).new_solver(
         sm.loading_programme(cfg.simulation, mesh.box_length))
+    return (mesh.tets, mesh.node_body[mesh.tets[:, 0]],
+            np.abs(tet_volumes(mesh.nodes, mesh.tets)), solver)
+
+
+def volume_split(scale: float, beta: float, size: int = 12):
+    """One loading of the cubic packing to 2950 kg/m^3, stopped every 50 kg/m^3."""
+    cfg = case_config("cubic", size, scale, beta, simulation={"target_density": 2950.0})
+    tets, tet_body, volume_0, solver = cubic_loading(cfg)
     contact = sm.rve.contact_term(solver)
-    tets, tet_body = mesh.tets, mesh.node_body[mesh.tets[:, 0]]
-    solid_0 = np.abs(tet_volumes(mesh.nodes, tets)).sum()
+    solid_0 = volume_0.sum()
     mass = solid_0 * cfg.material.density
     rng = np.random.default_rng(0)
     print(f"\npenalty_scale {scale:g}, max_omega_dt {beta:g}, cubic L/{size}:\n")
@@ -161,11 +168,7 @@ def edge_loading(element: str, stabilization: float, edges: bool, size: int = 12
     extra = _edge_case(element, stabilization, edges)
     extra["simulation"] = {"target_density": 2900.0}
     cfg = case_config("cubic", size, 4.0, 1.4, **extra)
-    mesh = mesh_packing(cubic_packing(), cfg.mesh)
-    solver = sm.RunContext.of(mesh, cfg).new_solver(
-        sm.loading_programme(cfg.simulation, mesh.box_length))
-    tets, tet_body = mesh.tets, mesh.node_body[mesh.tets[:, 0]]
-    volume_0 = np.abs(tet_volumes(mesh.nodes, tets))
+    tets, tet_body, volume_0, solver = cubic_loading(cfg)
     mass = volume_0.sum() * cfg.material.density
     rng = np.random.default_rng(0)
     start = time.perf_counter()

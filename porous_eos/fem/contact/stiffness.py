@@ -54,9 +54,7 @@ def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: n
     spring = k[:, None, None] * projector
     if k_tangential is not None:
         spring += k_tangential[:, None, None] * (np.eye(3) - np.einsum("ri,rj->rij", n, n))
-    coef = np.column_stack([-np.ones(len(k)), weights])
-    blocks = np.einsum("ra,rb->rab", coef, coef)[:, :, :, None, None] * spring[:, None, None]
-    return block_triplets(nodes, blocks)
+    return _coupled_triplets(nodes, np.column_stack([-np.ones(len(k)), weights]), spring)
 
 
 def edge_spring_stiffness(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, k: np.ndarray):
@@ -64,6 +62,11 @@ def edge_spring_stiffness(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, k:
     ``coef`` (n, 4) with d = sum_i c_i x_i, ``k`` (n,) N/m (contact/edges.py)."""
     d = np.einsum("ri,rij->rj", coef, x[nodes])
     n = d / np.maximum(np.linalg.norm(d, axis=1), np.finfo(float).tiny)[:, None]
-    spring = k[:, None, None] * np.einsum("ri,rj->rij", n, n)
+    return _coupled_triplets(nodes, coef, k[:, None, None] * np.einsum("ri,rj->rij", n, n))
+
+
+def _coupled_triplets(nodes, coef, spring):
+    """COO triplets of springs (n, 3, 3) N/m acting on sum_a c_a x_a over each row's nodes:
+    the node blocks c_a c_b spring."""
     blocks = np.einsum("ra,rb->rab", coef, coef)[:, :, :, None, None] * spring[:, None, None]
     return block_triplets(nodes, blocks)
