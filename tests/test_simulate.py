@@ -25,6 +25,7 @@ from porous_eos.fem.walls import WallProgramme
 from porous_eos.meshing import mesh_packing
 from porous_eos.packing import pack
 from porous_eos.packing.model import Packing
+from porous_eos.porous_models.hollow_sphere import HollowSphere
 
 
 def test_default_peak_densities_spread_from_initial_to_target():
@@ -117,24 +118,8 @@ def _small_config(**simulation):
 
 
 
-# Known defects, kept visible (measured on this 8-sphere cubic packing, h = L/12, sigma_y 40 MPa,
+# Known defect, kept visible (measured on this 8-sphere cubic packing, h = L/12, sigma_y 40 MPa,
 # beta 400 MPa; the grains no longer rattle: kinetic/wall work < 0.1 %):
-# * the *loading* slope at 2680-2750 kg/m^3 is 25 % below sqrt(K/rho) because pores are still
-#   closing there: point sampling finds 2.8 % of the box empty at 2700 kg/m^3 and 1.7 % at 2800,
-#   at 1.4-2.4 GPa, 40x sigma_y, with penalty_scale 1 and 10 alike (validation/contact_closure.py).
-#   The grains' own pressure equals K ln(V0/V) of their volume within 2-4 %, so the elements
-#   compress correctly; the constant-strain tet cannot flow into a pore corner without changing
-#   its volume (it locks), so the pores close only as the solid compresses. With the
-#   nodal-pressure element they close by 2760 kg/m^3, and then the grains interpenetrate
-#   instead (their volume exceeds the box's by 5 % at 2950) while no surface node lies deeper
-#   than 0.02 h inside another grain: the faceted surfaces cross between their nodes, which
-#   node-to-surface contact cannot see (validation/results/calibration_converged/). The
-#   edge-to-edge pass (contact.edge_to_edge) stops that
-#   (test_grains_beyond_closure_do_not_overlap_with_the_edge_pass), but pores still close
-#   over 2680-2750 kg/m^3 with either element (1.3 -> 1.1 % of the box with the nodal one):
-#   this test still fails with it (validation/contact_closure.py --edges).
-#   The slope of an *unloading* there is the solid's
-#   (test_the_solid_slope_beyond_closure_is_the_solids): pores do not reopen.
 # * unloading is not purely elastic: with the quasi-static stairs 5.9 % (rho_max 2023) and 23 %
 #   (rho_max 2784) of the loading's plastic work is added while unloading (10 % and 18 % with
 #   the continuous reversal; measured 2026-12-14 with penalty_scale 1), in the lower half of
@@ -143,10 +128,83 @@ def _small_config(**simulation):
 #   loaded elastic-plastic spheres is known (Kadin, Kligerman & Etsion 2006); whether the
 #   paper's "unloading is elastic" holds at this compaction is open.
 # strict=True: the day the physics passes, xfail turns into a failure, and the marker must go.
-PORES_CLOSE_SLOWLY_IN_LOCKING_TETS = pytest.mark.xfail(
-    strict=True, reason="tet4 locks: pores still close beyond 2680 kg/m^3 (see above)")
 REYIELDING_ON_UNLOADING = pytest.mark.xfail(
     strict=True, reason="re-yielding in the lower half of each unloading (see above)")
+
+
+def _cubic_loading_curve(cfg, to_density: float):
+    """Density (kg/m^3) and wall pressure (Pa) of one loading of the cubic packing."""
+    mesh = mesh_packing(_cubic_packing(), cfg.mesh)
+    solver = sm.RunContext.of(mesh, cfg).new_solver(
+        sm.loading_programme(cfg.simulation, mesh.box_length),
+        damping=cfg.simulation.loading_damping)
+    solver.run(StopWhen(density_at_least=to_density))
+    return np.asarray(solver.history["density"]), np.asarray(solver.history["pressure"])
+
+
+def _closure_config(size: int, hardening: float, to_density: float):
+    """The nodal-pressure tet (stabilization 0.05) with the edge-to-edge pass: the element
+    that flows into the pores' corners, and the contact that keeps faceted grains apart."""
+    return load_config("draft", overrides={
+        "mesh": {"elements_per_box": size, "cache": False, "processes": 1},
+        "fem": {"output_steps": 20, "mass_scaling": 0.0, "element": "tet4_nodal_pressure",
+                "nodal_pressure_stabilization": 0.05},
+        "contact": {"edge_to_edge": True},
+        "material": {"hardening": hardening},
+        "simulation": {"target_density": to_density, "rho_max": [to_density],
+                       "strain_rate": 2.0e4}})
+
+
+def _hollow_sphere(cfg):
+    mat = cfg.material
+    return HollowSphere(mat.yield_stress, mat.hardening, mat.bulk_modulus, mat.density,
+                        porosity_0=_cubic_packing().porosity)
+
+
+@pytest.mark.slow
+def test_full_closure_gives_the_solid_bulk_response():
+    """Beyond full pore closure dP/drho = K / rho: the loading's c is the solid's sqrt(K/rho)
+    within 5 %. The pores must be closed for that, and with hardening grains they are not:
+    the solid next to a pore has hardened by beta e_p with e_p of a few, and the hollow
+    sphere (porous_models/hollow_sphere.py) puts 2 % of the box still empty at 2700 kg/m^3
+    with beta = 400 MPa, and the loading slope 28 % below the solid's over 2680-2750
+    (test_the_last_pores_close_as_a_hollow_sphere). So the grains here are perfectly
+    plastic, as in Carroll & Holt's pore collapse, P = (2/3) sigma_y ln(1/f): at the
+    pressure reached at 2680 kg/m^3 the pores are closed. What is left is the mesh at the
+    pores' corners: c is 13-16 % low at L/12 with either element, and 9 % low at L/24 with
+    tet4, which locks; the nodal-pressure tet is 2.7 % low at L/24
+    (validation/results/contact/hollow_sphere.txt)."""
+    cfg = _closure_config(24, 0.0, 2760.0)
+    rho, p = _cubic_loading_curve(cfg, 2760.0)
+    window = (rho > 2680.0) & (rho <= 2750.0)
+    # the premise, from the analytic pore collapse at the pressure the run reached
+    porosity_closed = np.exp(-1.5 * p[window][0] / cfg.material.yield_stress)
+    assert porosity_closed < 1e-6
+    slope = np.polyfit(rho[window], p[window], 1)[0]
+    c_solid = np.sqrt(cfg.material.bulk_modulus / np.mean(rho[window]))
+    assert np.sqrt(slope) == pytest.approx(c_solid, rel=0.05)
+
+
+@pytest.mark.slow
+def test_the_last_pores_close_as_a_hollow_sphere():
+    """With hardening grains (beta = 400 MPa) the last pores close as the analytic hollow
+    sphere says: the loading pressure at 2850 and 2900 kg/m^3 within 5 % of it. Where that
+    holds, the sphere's idealization is small: its starting porosity f0 moves P there by
+    -2.3 / +2.1 % over 0.3 < f0 < 0.6, and with the edge pass the nodal-pressure tet at L/12
+    and L/24 and tet4 at L/24 stay within 3.1 % of it (tet4 at L/12 locks: 8-10 % above;
+    validation/results/contact/hollow_sphere.txt). Nearer the
+    solid's density the pores' shape matters (the meshes lie between 8 % above and 37 % below
+    the sphere at 2700 kg/m^3), so the slope over 2680-2750 is only asserted to be no
+    solid's: 28 % below it on the sphere, 12-25 % on the meshes."""
+    cfg = _closure_config(12, 400.0e6, 2900.0)
+    rho, p = _cubic_loading_curve(cfg, 2900.0)
+    sphere = _hollow_sphere(cfg)
+    for target in (2850.0, 2900.0):
+        i = min(np.searchsorted(rho, target), len(rho) - 1)
+        assert p[i] == pytest.approx(float(sphere.pressure(rho[i])), rel=0.05), target
+    window = (rho > 2680.0) & (rho <= 2750.0)
+    slope = np.polyfit(rho[window], p[window], 1)[0]
+    assert np.sqrt(slope) < 0.95 * np.sqrt(cfg.material.bulk_modulus / np.mean(rho[window]))
 
 
 @pytest.fixture(scope="module")
@@ -155,19 +213,6 @@ def small_run(tmp_path_factory):
     mesh = mesh_packing(_cubic_packing(), cfg.mesh)
     branches = sm.run_protocol(mesh, cfg, tmp_path_factory.mktemp("work"), log=lambda *_: None)
     return cfg, mesh, branches
-
-
-@pytest.mark.slow
-@PORES_CLOSE_SLOWLY_IN_LOCKING_TETS
-def test_full_closure_gives_the_solid_bulk_response(small_run):
-    cfg, _, branches = small_run
-    loading = branches.loading
-    # beyond full pore closure dP/drho -> K / rho_s: c -> sqrt(K / rho_s) = 3772 m/s for quartz
-    rho, p = loading.density, loading.pressure
-    top = rho > 2680.0
-    slope = np.polyfit(rho[top], p[top], 1)[0]
-    c_solid = np.sqrt(cfg.material.bulk_modulus / cfg.material.density)
-    assert np.sqrt(slope) == pytest.approx(c_solid, rel=0.05)
 
 
 @pytest.mark.slow

@@ -9,12 +9,19 @@ compression, the pores and the grains' overlap (point sampling), and the contact
     python validation/contact_closure.py                      # cubic and draft at L/12, ~5 min
     python validation/contact_closure.py --draft-sizes 12,24  # + the draft at L/24, ~25 min
     python validation/contact_closure.py --edges              # edge-to-edge pass on and off
+    python validation/contact_closure.py --hollow-sphere      # the last pores, ~10 min
 
 ``--edges`` compares, for tet4 and the nodal-pressure tet, node-to-surface contact alone with
 the edge-to-edge pass added (porous_eos/fem/contact/edges.py): one loading of the cubic
 packing at L/12 to 2900 kg/m^3 (pores, overlap, the flattest tet, the loading's slope against
 the solid's) and c(rho_max = 2850) of each on the cubic and the draft RVE (``--draft-sizes``;
 beyond L/12 with the edge pass only). A run that fails says so in its row.
+
+``--hollow-sphere`` loads the cubic packing to 2900 kg/m^3 with hardening grains (beta =
+400 MPa) and with perfectly plastic ones, for tet4 and the nodal-pressure tet (stabilization
+0.05) at L/12 and L/24, and prints the pressure and the loading's slope beside the analytic
+hollow sphere's (porous_eos/porous_models/hollow_sphere.py), with the sphere's dependence on
+the porosity its flow starts from.
 
 Cases are (penalty_scale, max_omega_dt); fem.time_step_safety is the largest the cap allows,
 at most 0.9 (porous_eos.fem.contact.time_step_factor).
@@ -41,6 +48,7 @@ from porous_eos.fit import branch_sound_speed
 from porous_eos.meshing import mesh_packing
 from porous_eos.packing import pack
 from porous_eos.packing.model import Packing
+from porous_eos.porous_models.hollow_sphere import HollowSphere
 
 CASES = ((1.0, 0.8), (4.0, 0.8), (4.0, 1.4), (10.0, 2.0))
 RHO_MAX = 2850.0      # kg/m^3
@@ -216,14 +224,110 @@ def edge_study(draft_sizes):
                       flush=True)
 
 
+#: (element, fem.nodal_pressure_stabilization, contact.edge_to_edge, elements per box)
+CLOSURE_MODELS = (("tet4", 0.0, False, 12), ("tet4", 0.0, True, 12),
+                  ("tet4_nodal_pressure", 0.05, True, 12), ("tet4", 0.0, True, 24),
+                  ("tet4_nodal_pressure", 0.05, True, 24))
+CLOSURE_DENSITIES = (2700.0, 2750.0, 2800.0, 2850.0, 2900.0)     # kg/m^3
+SLOPE_WINDOWS = ((2680.0, 2750.0), (2750.0, 2800.0), (2800.0, 2850.0), (2850.0, 2900.0))
+
+
+def hollow_sphere(cfg, porosity_0: float) -> HollowSphere:
+    mat = cfg.material
+    return HollowSphere(mat.yield_stress, mat.hardening, mat.bulk_modulus, mat.density,
+                        porosity_0)
+
+
+def closure_config(element: str, stabilization: float, edges: bool, size: int,
+                   hardening: float):
+    """The loading of tests/test_simulate.py's closure tests: no mass scaling, 2e4 1/s."""
+    return load_config("draft", overrides={
+        "mesh": {"elements_per_box": size, "cache": False, "processes": 1},
+        "fem": {"output_steps": 20, "mass_scaling": 0.0, "element": element,
+                "nodal_pressure_stabilization": stabilization},
+        "contact": {"edge_to_edge": edges},
+        "material": {"hardening": hardening},
+        "simulation": {"target_density": 2900.0, "rho_max": [2900.0], "strain_rate": 2.0e4}})
+
+
+def _window_speed(rho, p, lo, hi):
+    """sqrt of the least-squares slope dP/drho over lo < rho <= hi (nan if too few points)."""
+    inside = (rho > lo) & (rho <= hi)
+    if inside.sum() < 4:
+        return float("nan")
+    return math.sqrt(max(np.polyfit(rho[inside], p[inside], 1)[0], 0.0))
+
+
+def closure_row(label, rho, p, sphere, bulk_modulus, note=""):
+    """One row: P at CLOSURE_DENSITIES (and its error against the sphere), c/c_solid per
+    window."""
+    cells = []
+    for target in CLOSURE_DENSITIES:
+        if rho[-1] < target - 1.0:
+            cells.append("—")
+            continue
+        i = min(int(np.searchsorted(rho, target)), len(rho) - 1)
+        cells.append(f"{p[i] / 1e6:.0f} ({p[i] / float(sphere.pressure(rho[i])) - 1:+.1%})")
+    for lo, hi in SLOPE_WINDOWS:
+        c = _window_speed(rho, p, lo, hi)
+        cells.append("—" if math.isnan(c) else
+                     f"{c / math.sqrt(bulk_modulus / (0.5 * (lo + hi))):.3f}")
+    return f"| {label} | " + " | ".join(cells) + f" | {note} |"
+
+
+def hollow_sphere_study():
+    cubic_f0 = cubic_packing().porosity
+    header = ("| case | " + " | ".join(f"P({r:.0f}) MPa" for r in CLOSURE_DENSITIES) + " | "
+              + " | ".join(f"c/c_s {lo:.0f}-{hi:.0f}" for lo, hi in SLOPE_WINDOWS)
+              + " | note |")
+    for hardening in (400.0e6, 0.0):
+        print(f"\nThe cubic packing loaded to 2900 kg/m³, σy 40 MPa, β {hardening / 1e6:g} MPa "
+              "(P against the hollow sphere from the packing's porosity f0 = "
+              f"{cubic_f0:.3f}; c/c_s: sqrt of the loading's slope over sqrt(K/ρ)):\n")
+        print(header)
+        print("|---" * (2 + len(CLOSURE_DENSITIES) + len(SLOPE_WINDOWS)) + "|")
+        base = closure_config("tet4", 0.0, False, 12, hardening)
+        reference = hollow_sphere(base, cubic_f0)
+        densities = np.linspace(2650.0, 2950.0, 301)
+        for f0 in (0.3, cubic_f0, 0.6):
+            sphere = hollow_sphere(base, f0)
+            print(closure_row(f"hollow sphere, f0 {f0:.3f}", densities,
+                              sphere.pressure(densities), reference,
+                              base.material.bulk_modulus,
+                              f"porosity at 2700 / 2900: {float(sphere.porosity(2700.0)):.2%} / "
+                              f"{float(sphere.porosity(2900.0)):.2%}"), flush=True)
+        for element, stabilization, edges, size in CLOSURE_MODELS:
+            cfg = closure_config(element, stabilization, edges, size, hardening)
+            name = element if element == "tet4" else f"nodal pressure {stabilization:g}"
+            label = f"{name}, edge pass {'on' if edges else 'off'}, L/{size}"
+            tets, tet_body, volume_0, solver = cubic_loading(cfg)
+            start = time.perf_counter()
+            note = ""
+            try:
+                solver.run(StopWhen(density_at_least=2900.0))
+            except SimulationError as error:   # the nodal-pressure tet may collapse
+                note = f"stopped at {solver.density():.0f} kg/m³: {str(error).split(':')[-1]}"
+            rho = np.asarray(solver.history["density"])
+            p = np.asarray(solver.history["pressure"])
+            note = (note or f"{solver.state.step} steps") + \
+                f", {time.perf_counter() - start:.0f} s"
+            print(closure_row(label, rho, p, reference, cfg.material.bulk_modulus, note),
+                  flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--draft-sizes", default="12",
                         help="elements per box of the 20-grain draft cases (comma list)")
     parser.add_argument("--edges", action="store_true",
                         help="the edge-to-edge pass on and off (module docstring)")
+    parser.add_argument("--hollow-sphere", action="store_true",
+                        help="the last pores against the analytic hollow sphere (docstring)")
     args = parser.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f}; {time.strftime('%Y-%m-%d %H:%M')}")
+    if args.hollow_sphere:
+        hollow_sphere_study()
+        return
     if args.edges:
         edge_study([int(s) for s in args.draft_sizes.split(",")])
         return
