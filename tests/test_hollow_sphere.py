@@ -17,12 +17,17 @@ def _sphere(hardening=BETA, porosity_0=F0):
     return HollowSphere(SIGMA_Y, hardening, K_S, RHO_S, porosity_0)
 
 
-def _shell_strain(v, f):
-    """e_p of the shell whose current inner volume is v = r^3 (units 4 pi / 3, b0 = 1) at
-    porosity f: the shell started at r0^3 = v + a0^3 - a^3, and e_p = 2 |ln(r / r0)|."""
+def _radii(f):
+    """(a^3, b^3) at porosity f, the solid's volume 1 - f0 (units 4 pi / 3, b0 = 1)."""
     b3 = (1.0 - F0) / (1.0 - f)
-    a3 = f * b3
-    return (2.0 / 3.0) * np.log((v + F0 - a3) / v), a3, b3
+    return f * b3, b3
+
+
+def _shell_strain(v, f):
+    """e_p of the shell whose current inner volume is v = r^3 at porosity f: the shell started
+    at r0^3 = v + a0^3 - a^3, and e_p = 2 |ln(r / r0)|."""
+    a3, _ = _radii(f)
+    return (2.0 / 3.0) * np.log((v + F0 - a3) / v)
 
 
 @pytest.mark.parametrize("f", [0.3, 0.05, 1e-3])
@@ -37,8 +42,8 @@ def test_perfect_plasticity_is_carroll_and_holt(f):
 @pytest.mark.parametrize("f", [0.3, 0.05, 1e-3])
 def test_the_hardening_term_is_the_integral_over_the_strain_field(f):
     # P = 2 int_a^b sigma_flow dr / r = (2/3) int sigma_flow dv / v with v = r^3
-    _, a3, b3 = _shell_strain(1.0, f)
-    integrand = lambda v: (SIGMA_Y + BETA * _shell_strain(v, f)[0]) / v  # noqa: E731
+    a3, b3 = _radii(f)
+    integrand = lambda v: (SIGMA_Y + BETA * _shell_strain(v, f)) / v  # noqa: E731
     expected = 2.0 / 3.0 * quad(integrand, a3, b3, limit=200, epsabs=0, epsrel=1e-11)[0]
     assert float(_sphere().pressure_at_porosity(f)) == pytest.approx(expected, rel=1e-8)
 
@@ -52,10 +57,10 @@ def test_the_work_of_the_pressure_is_the_shells_plastic_dissipation():
     db3 = lambda g: (1.0 - F0) / (1.0 - g) ** 2  # noqa: E731
     work = quad(lambda g: float(sphere.pressure_at_porosity(g)) * db3(g), f, F0,
                 limit=200, epsrel=1e-10)[0]
-    _, a3, b3_now = _shell_strain(1.0, f)
+    a3, b3_now = _radii(f)
 
     def dissipated(v):
-        e = _shell_strain(v, f)[0]
+        e = _shell_strain(v, f)
         return SIGMA_Y * e + 0.5 * BETA * e * e
 
     dissipation = quad(dissipated, a3, b3_now, limit=200, epsrel=1e-10)[0]

@@ -132,23 +132,31 @@ REYIELDING_ON_UNLOADING = pytest.mark.xfail(
     strict=True, reason="re-yielding in the lower half of each unloading (see above)")
 
 
-def _cubic_loading_curve(cfg, to_density: float):
-    """Density (kg/m^3) and wall pressure (Pa) of one loading of the cubic packing."""
+def _cubic_loading(cfg, to_density: float):
+    """The cubic packing's mesh and its solver, loaded to ``to_density`` (kg/m^3)."""
     mesh = mesh_packing(_cubic_packing(), cfg.mesh)
     solver = sm.RunContext.of(mesh, cfg).new_solver(
         sm.loading_programme(cfg.simulation, mesh.box_length),
         damping=cfg.simulation.loading_damping)
     solver.run(StopWhen(density_at_least=to_density))
+    return mesh, solver
+
+
+def _cubic_loading_curve(cfg, to_density: float):
+    """Density (kg/m^3) and wall pressure (Pa) of one loading of the cubic packing."""
+    _, solver = _cubic_loading(cfg, to_density)
     return np.asarray(solver.history["density"]), np.asarray(solver.history["pressure"])
 
 
-def _closure_config(size: int, hardening: float, to_density: float):
-    """The nodal-pressure tet (stabilization 0.05) with the edge-to-edge pass: the element
-    that flows into the pores' corners, and the contact that keeps faceted grains apart."""
+def _closure_config(size: int, hardening: float, to_density: float,
+                    stabilization: float = 0.05):
+    """The nodal-pressure tet (stabilized by 0.05 unless told) with the edge-to-edge pass: the
+    element that flows into the pores' corners, and the contact that keeps faceted grains
+    apart."""
     return load_config("draft", overrides={
         "mesh": {"elements_per_box": size, "cache": False, "processes": 1},
         "fem": {"output_steps": 20, "mass_scaling": 0.0, "element": "tet4_nodal_pressure",
-                "nodal_pressure_stabilization": 0.05},
+                "nodal_pressure_stabilization": stabilization},
         "contact": {"edge_to_edge": True},
         "material": {"hardening": hardening},
         "simulation": {"target_density": to_density, "rho_max": [to_density],
@@ -243,16 +251,8 @@ def test_grains_beyond_closure_do_not_overlap_with_the_edge_pass():
     faceted surfaces cross between their nodes, and the nodal-pressure tet's grains then
     exceed the box by about 2 % (validation/contact_closure.py --edges); the edge-to-edge pass
     (fem/contact/edges.py) pushes crossed edges apart."""
-    cfg = load_config("draft", overrides={
-        "mesh": {"elements_per_box": 12, "cache": False, "processes": 1},
-        "fem": {"output_steps": 20, "mass_scaling": 0.0, "element": "tet4_nodal_pressure",
-                "nodal_pressure_stabilization": 0.0},
-        "contact": {"edge_to_edge": True},
-        "simulation": {"target_density": 2850.0, "rho_max": [2850.0], "strain_rate": 2.0e4}})
-    mesh = mesh_packing(_cubic_packing(), cfg.mesh)
-    solver = sm.RunContext.of(mesh, cfg).new_solver(
-        sm.loading_programme(cfg.simulation, mesh.box_length))
-    solver.run(StopWhen(density_at_least=2850.0))
+    cfg = _closure_config(12, 400.0e6, 2850.0, stabilization=0.0)
+    mesh, solver = _cubic_loading(cfg, 2850.0)
     state = solver.state
     volumes = np.abs(tet_volumes(state.x, mesh.tets))
     box = solver.box_volume()
@@ -410,8 +410,6 @@ def test_unloading_an_elastic_cube_gives_its_bulk_sound_speed(tmp_path, method, 
     allow (measured: 0.2 % of P(rho_max) with the paper's holds to 2 % of a stair's drop; the
     default's 5 % of a 35 % stair allow 1.75 %); the paper's continuous reversal at half the
     loading speed is a release wave and misses it."""
-    from porous_eos.fit import branch_sound_speed, tangent_sound_speed
-
     unloading = {"method": method, **(PAPER_STAIRS if stairs == "paper" else {}),
                  **({"equilibrium": "relaxation"} if stairs == "relaxation" else {})}
     cfg = load_config("draft", overrides={"fem": {"mass_scaling": 0.0},

@@ -300,7 +300,7 @@ def hollow_sphere_study():
             cfg = closure_config(element, stabilization, edges, size, hardening)
             name = element if element == "tet4" else f"nodal pressure {stabilization:g}"
             label = f"{name}, edge pass {'on' if edges else 'off'}, L/{size}"
-            tets, tet_body, volume_0, solver = cubic_loading(cfg)
+            *_, solver = cubic_loading(cfg)
             start = time.perf_counter()
             note = ""
             try:
