@@ -29,7 +29,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .errors import FileFormatError, SimulationError
+from .errors import FileFormatError, SimulationError, UserError
 from .io import atomic_h5, open_h5, reading, require_group, write_dataset
 
 #: Name of the energy entry holding the work done by the walls on the RVE.
@@ -330,6 +330,88 @@ def _read_triaxial(root, origin: str) -> list:
         raise FileFormatError(f"{origin}: /triaxial has no group {missing[0]!r} (expected "
                               f"{count} tests)")
     return [TriaxialTest.read_group(tg[str(k)]) for k in range(count)]
+
+
+# ---- weighted combinations of runs (a study's mean, a mesh study's extrapolation) ----------
+
+def _history_at(h: Branch, grid, left_zero: bool) -> dict:
+    """Every recorded quantity of ``h`` at the densities ``grid`` (zero below its range when
+    ``left_zero``: a loading run has done nothing before its initial density)."""
+    order = np.argsort(h.density, kind="stable")
+    rho = h.density[order]
+    left = 0.0 if left_zero else None
+
+    def at(values):
+        return np.interp(grid, rho, np.asarray(values)[order], left=left)
+
+    rows = {"time": at(h.time), "pressure": at(h.pressure),
+            "energies": {name: at(v) for name, v in h.energies.items()},
+            "contacts": at(h.contacts) if len(h.contacts) == len(h.time) else None}
+    if len(h.wall_forces) == len(h.time):
+        rows["wall_forces"] = np.column_stack([at(h.wall_forces[:, j])
+                                               for j in range(h.wall_forces.shape[1])])
+    return rows
+
+
+def combine_histories(histories: list[Branch], weights, *, loading: bool, attrs: dict,
+                      who: str) -> Branch:
+    """sum_i weights[i] * histories[i] on a common density grid: every recorded quantity.
+
+    Loading: from the lowest initial density to the lowest last density, each run's values
+    taken as zero below its own initial density. Unloading: over the densities every branch
+    covers, from the lowest of their peaks down. ``who`` names the caller in the error of
+    branches that share no density range."""
+    weights = np.asarray(weights, dtype=np.float64)
+    points = max(len(h.density) for h in histories)
+    if loading:
+        lo = min(float(h.density.min()) for h in histories)
+        hi = min(float(h.density.max()) for h in histories)
+        grid = np.linspace(lo, hi, points)
+    else:
+        lo = max(float(h.density.min()) for h in histories)
+        hi = min(float(h.density.max()) for h in histories)
+        if not lo < hi:
+            raise UserError(f"{who}: the unloading branches from about {hi:.1f} kg/m^3 "
+                            "share no density range; they cannot be combined")
+        grid = np.linspace(hi, lo, points)   # a branch runs from its peak down
+    rows = [_history_at(h, grid, left_zero=loading) for h in histories]
+
+    def weighted(values):
+        return np.tensordot(weights, np.asarray(values), axes=1)
+
+    names = set.intersection(*(set(r["energies"]) for r in rows))
+    combined = {"time": weighted([r["time"] for r in rows]),
+                "pressure": weighted([r["pressure"] for r in rows]),
+                "energies": {n: weighted([r["energies"][n] for r in rows])
+                             for n in sorted(names)}}
+    if all(r["contacts"] is not None for r in rows):
+        combined["contacts"] = weighted([r["contacts"] for r in rows])
+    shapes = {r["wall_forces"].shape for r in rows if "wall_forces" in r}
+    if len(shapes) == 1 and all("wall_forces" in r for r in rows):
+        combined["wall_forces"] = weighted([r["wall_forces"] for r in rows])
+    return Branch(density=grid, rho_max=None if loading else float(grid[0]),
+                  attrs=dict(attrs), **combined)
+
+
+def combine_branches(runs: list[Branches], loading_weights, unloading_weights, *,
+                     attrs: dict, who: str) -> Branches:
+    """The weighted combination of whole protocols, history by history (:func:`combine_histories`):
+    the loading histories with ``loading_weights``, each unloading branch k with
+    ``unloading_weights``. Every run must have the same number of unloading branches."""
+    counts = {len(b.unloading) for b in runs}
+    if len(counts) != 1:
+        raise UserError(f"{who}: the runs have {sorted(counts)} unloading branches; they must "
+                        "have the same number")
+    loading = combine_histories([b.loading for b in runs], loading_weights, loading=True,
+                                attrs=dict(attrs, kind=f"loading, {attrs['kind']}"), who=who)
+    unloading = [combine_histories([b.unloading[k] for b in runs], unloading_weights,
+                                   loading=False,
+                                   attrs=dict(attrs, kind=f"unloading, {attrs['kind']}"),
+                                   who=who)
+                 for k in range(counts.pop())]
+    first = runs[0]
+    return Branches(loading=loading, unloading=unloading, solid_density=first.solid_density,
+                    bulk_modulus=first.bulk_modulus)
 
 
 def synthetic_branches(*, rho0: float = 1650.0, rho_end: float = 2800.0, a: float = 0.1,

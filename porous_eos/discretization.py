@@ -141,6 +141,24 @@ def extrapolate(h, f, scale=None):
             "asymptotic": asymptotic, "safety": safety, "sizes": h}
 
 
+def richardson_weights(h, order: float) -> np.ndarray:
+    """Weights w over the sizes h (any order) with sum_i w_i f_i = f1 + (f1 - f2) / (r21^p - 1),
+    the extrapolated value of :func:`extrapolate` at order p: a linear combination of the two
+    finest sizes (zero for the others), so that it applies to anything recorded on every mesh
+    alike (a mesh study's raw branches, ``study mesh --converged``). The weights sum to one;
+    the finest one is r21^p / (r21^p - 1), which amplifies each mesh's own noise as much."""
+    h = np.asarray(h, dtype=np.float64)
+    if h.ndim != 1 or len(h) < 2 or len(np.unique(h)) != len(h) or np.any(h <= 0):
+        raise ValueError("richardson_weights: needs two or more distinct positive sizes")
+    if not (np.isfinite(order) and order > 0):
+        raise ValueError(f"richardson_weights: order {order!r} must be positive")
+    fine, second = np.argsort(h)[:2]
+    grow = (h[second] / h[fine]) ** order - 1.0
+    w = np.zeros(len(h))
+    w[fine], w[second] = 1.0 + 1.0 / grow, -1.0 / grow
+    return w
+
+
 def fit_order(h, f, scale=None) -> dict:
     """The order and limit of f (n_sizes, n_points) on four or more element sizes h by least
     squares, f_i = f0 + C h_i^p with one p for every point (each point's f0 and C are linear
@@ -243,8 +261,10 @@ def with_discretization_error(fine, result: dict):
     keep = fine.loading_density <= fine.last_simulated_density * (1 + 1e-12)
     from .knots import KNOT_ERROR_FLOOR
 
+    # floored at 5 % of the simulated top, not of the extension beyond it (gigapascals of
+    # compressed solid, whose 5 % would hide every error at the measured pressures)
     scale = np.maximum(fine.loading_pressure,
-                       KNOT_ERROR_FLOOR * float(fine.loading_pressure.max()))
+                       KNOT_ERROR_FLOOR * float(fine.loading_pressure[keep].max()))
     quality = {
         "discretization_sizes": Quantity(len(result["h"]), "1"),
         "discretization_finest_element_size": Quantity(float(result["h"][0]), "m"),

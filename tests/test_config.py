@@ -55,6 +55,32 @@ def test_sjobo_preset_is_the_committed_calibration_on_its_mesh():
         assert min(abs(np.asarray(cfg.simulation.rho_max) - relative)) < 0.1, density
 
 
+def test_sjobo_converged_preset_is_the_committed_converged_calibration():
+    """sjobo_converged's sigma_y and beta are the converged calibration's (its provenance file),
+    on the model that calibration ran: the standard preset with the calibration's config
+    (element, stabilization, edge pass, friction); its peaks are sjobo's measured ones."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "validation" / "results" / \
+        "calibration_converged"
+    provenance = (root / "calib_np05_edges_mu0.2.yaml").read_text()
+    assert "--preset standard --config np05_edges_mu0.2.yaml" in provenance
+    calibrated = yaml.safe_load(provenance)["material"]
+    ran = load_config("standard", user_file=root / "np05_edges_mu0.2.yaml")
+    cfg = load_config("sjobo_converged")
+    assert cfg.material.yield_stress == pytest.approx(calibrated["yield_stress"], rel=1e-6)
+    assert cfg.material.hardening == pytest.approx(calibrated["hardening"], rel=1e-6)
+    assert (cfg.fem, cfg.contact, cfg.packing, cfg.mesh) == \
+        (ran.fem, ran.contact, ran.packing, ran.mesh)
+    assert cfg.fem.element == "tet4_nodal_pressure" and cfg.contact.edge_to_edge
+    from porous_eos.validation.sjobo import load_sjobo
+    speed = load_sjobo().sound_speed
+    measured = sorted(d for d, k in zip(speed.density, speed.kind) if k == "measured")
+    for density in measured[1:]:      # the lowest is SJOBO's initial state: no peak there
+        relative = density * cfg.material.density / load_sjobo().solid_density
+        assert min(abs(np.asarray(cfg.simulation.rho_max) - relative)) < 0.1, density
+
+
 def test_a_preset_on_a_base_is_the_base_with_its_own_keys_over_it(monkeypatch):
     """sjobo says only what it changes of paper; a preset naming itself through its bases is
     one error line."""

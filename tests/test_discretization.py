@@ -17,8 +17,9 @@ from porous_eos.cli import cli
 from porous_eos.config import load_config
 from porous_eos.discretization import (ASSUMED_ORDER, SAFETY_ASSUMED, SAFETY_OBSERVED,
                                        discretization, extrapolate, fit_order,
+                                       richardson_weights,
                                        with_discretization_error)
-from porous_eos.errors import FileFormatError
+from porous_eos.errors import FileFormatError, UserError
 from porous_eos.exporters.units import SYSTEMS
 from porous_eos.fit import fit_branches
 from porous_eos.packing.model import Packing
@@ -233,10 +234,18 @@ def test_the_mesh_study_writes_the_finest_tables_with_their_error(tmp_path):
     config = tmp_path / "tiny.yaml"
     config.write_text(TINY_YAML)
     out = tmp_path / "mesh.h5"
+    converged = tmp_path / "converged.h5"
     result = CliRunner().invoke(cli, ["study", "mesh", "--config", str(config),
                                       "--elements-per-box", "7,8,9", "--no-cache",
-                                      "--no-progress", "--out", str(out)])
+                                      "--no-progress", "--out", str(out),
+                                      "--converged", str(converged)])
     assert result.exit_code == 0, result.output
+    # the tiny sizes' loading is in the asymptotic range (observed order 2.6), c is not
+    assert f"--converged {converged}: the tables extrapolated to h -> 0" in result.output
+    assert "c(rho_max) the finest mesh's" in result.output
+    limit = read_eos_file(converged)
+    assert limit.tables.quality["discretization_extrapolated"].value == 1
+    assert limit.tables.quality["discretization_sound_speed_extrapolated"].value == 0
     assert "observed order" in result.output and "finest mesh L/9" in result.output
     eos = read_eos_file(out)
     assert set(eos.tables.discretization_error) == {"loading", "sound_speed", "unloading"}
@@ -308,3 +317,110 @@ def test_the_report_of_two_sizes_names_the_assumed_order():
     assert any("not in the asymptotic range; order 1 used, Fs 3" in line for line in lines)
     assert lines[-1].startswith("finest mesh L/16: discretization error band up to")
     assert "three finest" not in lines[-1]
+
+
+# ---- study mesh --converged: the tables extrapolated to h -> 0 -----------------------------
+
+def test_richardson_weights_give_the_extrapolated_value():
+    limit, f = known_curves(1.4)
+    w = richardson_weights(H, 1.4)
+    assert w.sum() == pytest.approx(1.0) and w[2] == 0.0
+    np.testing.assert_allclose(w @ f, extrapolate(H, f)["extrapolated"], rtol=1e-12)
+    np.testing.assert_allclose(w @ f, limit, atol=1e-9)
+    with pytest.raises(ValueError, match="order"):
+        richardson_weights(H, float("nan"))
+
+
+#: the synthetic sand's limit (h -> 0): P = a (rho - rho0)^b, c = 300 + 1.2 (rho_max - rho0)
+LIMIT_A, LIMIT_RHO0 = 0.1, 1650.0
+
+
+def _limit_c(rho_max):
+    return 300.0 + 1.2 * (rho_max - LIMIT_RHO0)
+
+
+def _study_of_known_branches(sizes, loading_order=1.3, c_order=2.0):
+    """Branches and fitted tables at each size whose loading pressure is the limit times
+    1 + 3 (12 h/L)^p and whose c is the limit's times 1 - 0.3 (12 h/L)^q: the h -> 0 tables
+    are the limit's. Returns (branches by size, discretization result, finest with error,
+    fit config)."""
+    cfg = load_config("draft")
+    box = 1.0e-3
+    branches = {}
+    for n in sizes:
+        x = 12.0 / n
+        branches[n] = synthetic_branches(
+            points=400, a=LIMIT_A * (1.0 + 3.0 * x ** loading_order * 0.1),
+            sound_speed=lambda rm, x=x: _limit_c(rm) * (1.0 - 0.3 * x ** c_order * 0.1))
+    tables = {n: fit_branches(b, cfg.fit) for n, b in branches.items()}
+    result = discretization(tables, box)
+    return branches, result, with_discretization_error(tables[max(sizes)], result), cfg.fit
+
+
+def test_the_converged_tables_are_the_limit_of_known_branches(tmp_path):
+    from porous_eos.studies.mesh_convergence import converged_tables
+
+    branches, result, fine, fit_cfg = _study_of_known_branches((12, 16, 24))
+    assert result["loading"]["asymptotic"] and result["peaks"]["asymptotic"]
+    tables, combined, reason = converged_tables(branches, result, fine, fit_cfg)
+    assert reason is None
+    limit = fit_branches(synthetic_branches(points=400, a=LIMIT_A, sound_speed=_limit_c),
+                         fit_cfg)
+    keep = (limit.loading_density <= limit.last_simulated_density) & \
+        (limit.loading_pressure > 0.05 * limit.loading_pressure.max())
+    rho = limit.loading_density[keep]
+    exact = limit.loading_pressure[keep]
+    # the finest mesh is 12 % above the limit, the converged tables on it
+    assert np.min(fine.loading_pressure_at(rho) / exact) > 1.1
+    np.testing.assert_allclose(tables.loading_pressure_at(rho), exact, rtol=1e-6)
+    # c^2 is what the branches' slopes combine: the order-q term goes, (0.3 x^q)^2 stays
+    np.testing.assert_allclose(tables.sound_speed_c, _limit_c(tables.sound_speed_rho_max),
+                               rtol=3e-4)
+    assert np.max(np.abs(fine.sound_speed_c / _limit_c(fine.sound_speed_rho_max) - 1)) > 0.007
+    # the band is the study's: it holds the finest mesh's values about the extrapolated ones
+    band = tables.discretization_error["loading"][keep]
+    assert np.all(np.abs(fine.loading_pressure_at(rho) - tables.loading_pressure_at(rho))
+                  <= band)
+    assert tables.quality["discretization_extrapolated"].value == 1
+    # an EOS file like any other, whose exports say what the table is
+    packing = Packing(centers=[[0.1, 0.1, 0.1]], radii=[0.1], box_length=1.0, seed=1)
+    path = write_eos_file(tmp_path / "converged.h5", config=load_config("draft"),
+                          packing=packing, mesh_summary={"n_tets": 1}, branches=combined,
+                          tables=tables)
+    text = exporters.export(read_tables(path), "autodyn", tmp_path / "c.txt").read_text()
+    assert "! tables extrapolated to h -> 0 (Richardson; 3 mesh sizes" in text
+
+
+def test_no_converged_tables_outside_the_asymptotic_range():
+    from porous_eos.studies.mesh_convergence import converged_tables
+
+    branches, result, fine, fit_cfg = _study_of_known_branches((16, 24))
+    tables, combined, reason = converged_tables(branches, result, fine, fit_cfg)
+    assert tables is None and combined is None
+    assert reason.startswith("no converged tables: the loading's sizes are not in the "
+                             "asymptotic range")
+
+
+def test_combined_branches_are_the_weighted_sum_of_the_runs():
+    """Loading P = a (rho - rho0)^3 is linear in a, each unloading branch's slope c^2 in c^2:
+    weights (2, -1) on a = 0.3 and 0.2 give a = 0.4, the mean a = 0.25."""
+    from porous_eos.branches import combine_branches
+
+    runs = [synthetic_branches(points=400, a=a, sound_speed=lambda rm, c=c: c)
+            for a, c in ((0.3, 900.0), (0.2, 700.0))]
+    for weights, a, c2 in (([2.0, -1.0], 0.4, 2 * 900.0 ** 2 - 700.0 ** 2),
+                           ([0.5, 0.5], 0.25, 0.5 * (900.0 ** 2 + 700.0 ** 2))):
+        combined = combine_branches(runs, weights, weights, attrs={"kind": "test"},
+                                    who="test")
+        load = combined.loading
+        np.testing.assert_allclose(load.pressure, a * (load.density - 1650.0) ** 3.0,
+                                   rtol=1e-3, atol=1.0)
+        assert load.energy_balance_error() < 1e-3     # the balance is linear too
+        for branch in combined.unloading:
+            top = branch.pressure > 0.2 * branch.pressure[0]
+            slope = np.polyfit(branch.density[top], branch.pressure[top], 1)[0]
+            assert slope == pytest.approx(c2, rel=2e-3)
+    with pytest.raises(UserError, match="test: the runs have \\[4, 5\\] unloading branches"):
+        combine_branches([runs[0], synthetic_branches(rho_max=(1900.0, 2100.0, 2300.0,
+                                                                2500.0))],
+                         [0.5, 0.5], [0.5, 0.5], attrs={"kind": "test"}, who="test")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import shlex
 import sys
 import time
+from pathlib import Path
 
 import click
 
@@ -202,8 +203,11 @@ def porosity_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_ca
 @click.option("--out", type=click.Path(dir_okay=False), default="mesh.h5", show_default=True,
               help="The finest mesh's EOS file with /table/*/discretization_error (.h5); the "
                    "figure beside it (.png).")
+@click.option("--converged", type=click.Path(dir_okay=False), default=None,
+              help="Also write the tables extrapolated to h -> 0 to this EOS file (.h5), "
+                   "where the sizes are in the asymptotic range (three or more sizes).")
 def mesh_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_cache, progress,
-             sizes, grains, out):
+             sizes, grains, out, converged):
     """Mesh convergence: the same packing built at each mesh size; the finest tables with
     their discretization error (Richardson extrapolation with the observed order)."""
     from ..studies.execute import TaskRunner
@@ -214,10 +218,14 @@ def mesh_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_cache,
     values = parse_list(sizes, "--elements-per-box", "integers >= 4", integer=True, low=3)
     check_sizes(values)
     out = check_out(out, "EOS file")
+    if converged is not None:
+        converged = check_out(converged, "EOS file", option="--converged")
+        if Path(converged).resolve() == Path(out).resolve():
+            raise UserError(f"--converged: {converged} is the --out file; give it another name")
     cfg, settings = _study_setup(preset, config_file, seed, _model_overrides(None, grains),
                                  workers, scheduler, cache_dir, no_cache, progress)
     with TaskRunner(settings, log=click.echo) as runner:
-        report = run_mesh_study(cfg, values, runner, out, log=click.echo)
+        report = run_mesh_study(cfg, values, runner, out, log=click.echo, converged=converged)
     _report(report, t0)
 
 

@@ -19,7 +19,7 @@ from ..io import read_user_text
 from .build import merge
 from .schema import Config, build_config
 
-PRESETS = ("draft", "standard", "paper", "sjobo")
+PRESETS = ("draft", "standard", "paper", "sjobo", "sjobo_converged")
 DEFAULT_PRESET = "draft"
 
 #: the largest config file read (the whole config is a few kB)

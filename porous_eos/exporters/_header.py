@@ -58,6 +58,11 @@ def discretization_lines(tables, system: UnitSystem) -> list[str]:
            "assumed order")
     sizes = (f"{n} mesh sizes, finest h = {finest / system.m:.3g} {system.length}, "
              f"loading {how} {order:.2g}")
+    if value("discretization_extrapolated", 0):
+        # study mesh --converged: the values are the h -> 0 limit, the band is about them
+        return [f"tables extrapolated to h -> 0 (Richardson; {sizes}); their discretization "
+                "error (grid convergence index, about the extrapolated values): " +
+                "; ".join(parts)]
     return [f"discretization error (grid convergence index; {sizes}): " + "; ".join(parts)]
 
 

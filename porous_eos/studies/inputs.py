@@ -75,10 +75,10 @@ def parse_list(text: str, option: str, what: str, *, integer: bool = False,
     return values
 
 
-def check_out(out: str | Path, what: str = "study file") -> Path:
+def check_out(out: str | Path, what: str = "study file", option: str = "--out") -> Path:
     out = Path(out)
     if out.suffix not in (".h5", ".hdf5"):
-        raise UserError(f"--out: {str(out)!r} must end in .h5 or .hdf5 (an HDF5 {what})")
+        raise UserError(f"{option}: {str(out)!r} must end in .h5 or .hdf5 (an HDF5 {what})")
     return out
 
 

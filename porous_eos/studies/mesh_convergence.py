@@ -28,17 +28,32 @@ Error
                               extrapolated (Pa), error (Pa), monotone (0/1); attrs order,
                               observed_order, next_order, safety (1), asymptotic (0/1)
         /study/sound_speed    rho_max (kg/m^3); c (n_sizes, n) m/s, and the same
+
+The converged tables (``--converged PATH``)
+    Where the loading's sizes are in the asymptotic range, a second EOS file holds the tables
+    extrapolated to h -> 0: every size's *raw* branches are combined with the Richardson
+    weights of the observed order (:func:`porous_eos.discretization.richardson_weights`, the
+    two finest sizes; the loading with the loading's order, each unloading branch with
+    c(rho_max)'s, or the finest mesh's branches where c's sizes are not in the asymptotic
+    range) and fitted by the same fitter as one build, so they are tables like any other and
+    every exporter takes them. Their ``discretization_error`` is the study's band (the grid
+    convergence index, Fs 1.25), now about the extrapolated values, which it holds the
+    finest mesh's values within; ``/quality/discretization_extrapolated`` is 1. Outside the
+    asymptotic range there is no converged answer and no file: the report says so, and the
+    finest tables with their band are the answer.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from ..discretization import discretization, with_discretization_error
+from ..branches import combine_branches
+from ..discretization import discretization, richardson_weights, with_discretization_error
 from ..errors import ConfigError
 from ..io import atomic_path, write_dataset
 from ..plots import MPA
@@ -66,8 +81,10 @@ def mesh_tasks(cfg, sizes, peaks) -> list[Task]:
         "simulation": {"rho_max": peaks}}).to_dict(), "build") for n in sizes]
 
 
-def run_mesh_study(cfg, sizes: list[int], runner, out, log=print, figure=None) -> StudyReport:
-    """Build at each mesh size (in parallel), write the EOS file ``out`` and its figure."""
+def run_mesh_study(cfg, sizes: list[int], runner, out, log=print, figure=None,
+                   converged=None) -> StudyReport:
+    """Build at each mesh size (in parallel), write the EOS file ``out`` and its figure (and
+    the converged tables to ``converged``, where the sizes allow; module docstring)."""
     check_sizes(sizes)
     out = Path(out)
     figure = Path(figure) if figure else out.with_suffix(".png")
@@ -79,12 +96,14 @@ def run_mesh_study(cfg, sizes: list[int], runner, out, log=print, figure=None) -
     outcome.cached += packed.cached
     done = {n: outcome.results[t.name] for n, t in zip(sizes, tasks)
             if t.name in outcome.results}
-    return finish_mesh_study(cfg, peaks, done, outcome, out, figure)
+    return finish_mesh_study(cfg, peaks, done, outcome, out, figure, converged=converged)
 
 
-def finish_mesh_study(cfg, peaks, done: dict, outcome, out: Path, figure: Path) -> StudyReport:
+def finish_mesh_study(cfg, peaks, done: dict, outcome, out: Path, figure: Path,
+                      converged=None) -> StudyReport:
     """The study's file, figure and report from the finished builds ``done`` ({elements_per_box:
-    a ``build`` task's result}), e.g. taken from the result cache."""
+    a ``build`` task's result}), e.g. taken from the result cache; with ``converged`` (a path)
+    the converged tables too, where the sizes are in the asymptotic range."""
     lines = outcome.missing_lines()
     if len(done) < 2:
         return StudyReport(None, None, outcome, lines + [
@@ -97,7 +116,89 @@ def finish_mesh_study(cfg, peaks, done: dict, outcome, out: Path, figure: Path) 
     tables = with_discretization_error(result["fine"], result)
     write_mesh_study_file(out, fine_cfg, done, result, tables, outcome)
     plot_mesh_study(figure, done, result, cfg)
-    return StudyReport(out, figure, outcome, report_lines(done, result, tables) + lines)
+    lines = report_lines(done, result, tables) + lines
+    if converged is not None:
+        lines += write_converged_file(Path(converged), fine_cfg, done, result, tables)
+    return StudyReport(out, figure, outcome, lines)
+
+
+# ---- the converged tables -----------------------------------------------------------------
+
+def converged_tables(branches_by_size: dict, result: dict, fine_with_error, fit_cfg):
+    """(tables, their branches, None): the tables extrapolated to h -> 0 and the combined
+    branches they are fitted from (module docstring), or (None, None, the reason there are
+    none). ``branches_by_size``: {elements_per_box: Branches}; ``result``:
+    :func:`porous_eos.discretization.discretization` of the same sizes; ``fine_with_error``:
+    the finest tables with their band (:func:`with_discretization_error`)."""
+    from ..fit import fit_branches
+    from ..quantity import Quantity
+
+    load, peaks = result["loading"], result["peaks"]
+    if not load["asymptotic"]:
+        return None, None, ("no converged tables: the loading's sizes are not in the asymptotic "
+                      f"range ({_order_text(load)}); the finest mesh's tables with their band "
+                      "are the answer")
+    sizes, h = result["sizes"], result["h"]
+    unloading_weights = richardson_weights(h, peaks["order"]) if peaks["asymptotic"] else \
+        np.eye(len(h))[0]
+    combined = combine_branches(
+        [branches_by_size[n] for n in sizes], richardson_weights(h, load["order"]),
+        unloading_weights, who="study mesh --converged", attrs={
+            "kind": f"extrapolated to h -> 0 from L/{sizes[0]} and L/{sizes[1]}",
+            "elements_per_box": json.dumps([int(n) for n in sizes]),
+            "loading_order": float(load["order"]),
+            "sound_speed_order": float(peaks["order"]) if peaks["asymptotic"] else None})
+    fitted = fit_branches(combined, fit_cfg)
+    quality = {k: v for k, v in fine_with_error.quality.items()
+               if k.startswith("discretization_")}
+    quality["discretization_extrapolated"] = Quantity(1, "1")
+    quality["discretization_sound_speed_extrapolated"] = Quantity(int(peaks["asymptotic"]),
+                                                                  "1")
+    return dataclasses.replace(fitted, discretization_error=_band_on(fitted, result),
+                               quality={**fitted.quality, **quality}), combined, None
+
+
+def _band_on(tables, result: dict) -> dict:
+    """The study's band (on the finest tables' grids) where ``tables`` are."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    fine = result["fine"]
+    surface = RegularGridInterpolator(
+        (fine.surface_rho_max, fine.surface_density), result["unloading"]["error"],
+        bounds_error=False, fill_value=None)
+    rho_max, rho = np.meshgrid(tables.surface_rho_max, tables.surface_density, indexing="ij")
+    return {"loading": np.interp(tables.loading_density, fine.loading_density,
+                                 result["loading"]["error"]),
+            "sound_speed": np.interp(tables.c_curve_density, fine.c_curve_density,
+                                     result["sound_speed"]["error"]),
+            "unloading": np.maximum(surface(np.stack([rho_max, rho], axis=-1)), 0.0)}
+
+
+def write_converged_file(path: Path, fine_cfg, done: dict, result: dict, fine_with_error) -> list:
+    """The converged EOS file where the sizes allow; the report's lines either way."""
+    from ..table import write_eos_file
+
+    tables, branches, reason = converged_tables({n: r["branches"] for n, r in done.items()}, result,
+                                      fine_with_error, fine_cfg.fit)
+    if tables is None:
+        return [f"--converged {path}: not written, {reason}"]
+    fine = done[result["sizes"][0]]
+    with atomic_path(path) as tmp:
+        write_eos_file(tmp, config=fine_cfg, packing=fine["packing"], mesh_summary={
+            "note": "extrapolated to h -> 0 from a mesh study of L/" +
+                    ", L/".join(str(int(n)) for n in result["sizes"]),
+            "elements_per_box": int(result["sizes"][0]),
+            "n_tets": int(fine["summary"].get("n_tets", 0))},
+            branches=branches, tables=tables)
+    keep = tables.loading_density <= tables.last_simulated_density * (1 + 1e-12)
+    ext = result["loading"]["extrapolated"]
+    fine_keep = result["fine"].loading_density <= result["fine"].last_simulated_density * (1 + 1e-12)
+    return [f"--converged {path}: the tables extrapolated to h -> 0 (loading order "
+            f"{result['loading']['order']:.2f}; c(rho_max) " +
+            (f"order {result['peaks']['order']:.2f}" if result["peaks"]["asymptotic"] else
+             "the finest mesh's, its sizes not in the asymptotic range") +
+            f"); largest loading pressure {tables.loading_pressure[keep].max() / MPA:.4g} MPa "
+            f"(the study's extrapolated curve: {ext[fine_keep].max() / MPA:.4g} MPa)"]
 
 
 def report_lines(done: dict, result: dict, tables) -> list[str]:

@@ -52,7 +52,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..branches import Branches, Branch
+from ..branches import Branches, combine_branches
 from ..errors import ConfigError, UserError
 from ..fit import fit_branches
 from ..io import atomic_path, write_dataset
@@ -105,73 +105,12 @@ def realization_tasks(cfg, seeds, peaks) -> list[Task]:
 
 # ---- averaging -----------------------------------------------------------------------------------
 
-def _ascending(h: Branch):
-    order = np.argsort(h.density, kind="stable")
-    return order, h.density[order]
-
-
-def _interp_rows(h: Branch, grid, left_zero: bool) -> dict:
-    """Every recorded quantity of ``h`` at the densities ``grid`` (zero below its range when
-    ``left_zero``: a loading run has done nothing before its initial density)."""
-    order, rho = _ascending(h)
-    left = 0.0 if left_zero else None
-
-    def at(values):
-        return np.interp(grid, rho, np.asarray(values)[order], left=left)
-
-    rows = {"time": at(h.time), "pressure": at(h.pressure),
-            "energies": {name: at(v) for name, v in h.energies.items()},
-            "contacts": at(h.contacts) if len(h.contacts) == len(h.time) else None}
-    if len(h.wall_forces) == len(h.time):
-        rows["wall_forces"] = np.column_stack([at(h.wall_forces[:, j])
-                                               for j in range(h.wall_forces.shape[1])])
-    return rows
-
-
-def mean_history(histories: list[Branch], *, loading: bool, attrs: dict) -> Branch:
-    """The mean of runs on a common density grid (see the module docstring)."""
-    points = max(len(h.density) for h in histories)
-    if loading:
-        lo = min(float(h.density.min()) for h in histories)
-        hi = min(float(h.density.max()) for h in histories)
-        grid = np.linspace(lo, hi, points)
-    else:
-        lo = max(float(h.density.min()) for h in histories)
-        hi = min(float(h.density.max()) for h in histories)
-        if not lo < hi:
-            raise UserError(f"realizations: the unloading branches from about {hi:.1f} kg/m^3 "
-                            "share no density range; they cannot be averaged")
-        grid = np.linspace(hi, lo, points)   # a branch runs from its peak down
-    rows = [_interp_rows(h, grid, left_zero=loading) for h in histories]
-    names = set.intersection(*(set(r["energies"]) for r in rows))
-    mean = {"time": np.mean([r["time"] for r in rows], axis=0),
-            "pressure": np.mean([r["pressure"] for r in rows], axis=0),
-            "energies": {n: np.mean([r["energies"][n] for r in rows], axis=0)
-                         for n in sorted(names)}}
-    if all(r["contacts"] is not None for r in rows):
-        mean["contacts"] = np.mean([r["contacts"] for r in rows], axis=0)
-    shapes = {r["wall_forces"].shape for r in rows if "wall_forces" in r}
-    if len(shapes) == 1 and all("wall_forces" in r for r in rows):
-        mean["wall_forces"] = np.mean([r["wall_forces"] for r in rows], axis=0)
-    return Branch(density=grid, rho_max=None if loading else float(grid[0]),
-                   attrs=dict(attrs), **mean)
-
-
 def mean_branches(branches: list[Branches], seeds) -> Branches:
-    attrs = {"kind": "mean of realizations", "realizations": len(branches),
-             "seeds": json.dumps(list(seeds))}
-    counts = {len(b.unloading) for b in branches}
-    if len(counts) != 1:
-        raise UserError(f"realizations: the realizations have {sorted(counts)} unloading "
-                        "branches; they must have the same number")
-    loading = mean_history([b.loading for b in branches], loading=True,
-                           attrs=dict(attrs, kind="mean loading of realizations"))
-    unloading = [mean_history([b.unloading[k] for b in branches], loading=False,
-                              attrs=dict(attrs, kind="mean unloading of realizations"))
-                 for k in range(counts.pop())]
-    first = branches[0]
-    return Branches(loading=loading, unloading=unloading, solid_density=first.solid_density,
-                    bulk_modulus=first.bulk_modulus)
+    """The realizations' mean protocol (see the module docstring)."""
+    equal = np.full(len(branches), 1.0 / len(branches))
+    return combine_branches(branches, equal, equal, who="realizations", attrs={
+        "kind": "mean of realizations", "realizations": len(branches),
+        "seeds": json.dumps(list(seeds))})
 
 
 def spread_of(tables_list, mean) -> dict:
