@@ -424,3 +424,22 @@ def test_combined_branches_are_the_weighted_sum_of_the_runs():
         combine_branches([runs[0], synthetic_branches(rho_max=(1900.0, 2100.0, 2300.0,
                                                                 2500.0))],
                          [0.5, 0.5], [0.5, 0.5], attrs={"kind": "test"}, who="test")
+
+
+def test_branches_are_matched_by_their_peak_across_meshes():
+    """A peak lands a little past the requested rho_max, differently on each mesh, and a build
+    drops a branch whose RVE does not settle: the converged tables use the branches both
+    finest meshes have."""
+    from porous_eos.studies.mesh_convergence import matched_branches
+
+    fine = synthetic_branches(rho_max=(1900.0, 2100.0, 2300.0, 2500.0))
+    coarse = synthetic_branches(rho_max=(2104.0, 2297.0, 2505.0))
+    (a, b), left_out = matched_branches([fine, coarse])
+    assert left_out == [1900.0]
+    assert [u.rho_max for u in a.unloading] == [2100.0, 2300.0, 2500.0]
+    assert [u.rho_max for u in b.unloading] == [2104.0, 2297.0, 2505.0]
+    assert a.loading is fine.loading and b.loading is coarse.loading
+    # a peak nearer another branch than half the spacing matches nothing
+    far = synthetic_branches(rho_max=(2000.0, 2300.0, 2500.0))
+    (_, c), left_out = matched_branches([fine, far])
+    assert left_out == [1900.0, 2100.0] and [u.rho_max for u in c.unloading] == [2300.0, 2500.0]

@@ -141,9 +141,11 @@ def converged_tables(branches_by_size: dict, result: dict, fine_with_error, fit_
     sizes, h = result["sizes"], result["h"]
     unloading_weights = richardson_weights(h, peaks["order"]) if peaks["asymptotic"] else \
         np.eye(len(h))[0]
+    # the weights are the two finest sizes'; a branch one of them lacks is left out
+    runs, left_out = matched_branches([branches_by_size[n] for n in sizes[:2]])
     combined = combine_branches(
-        [branches_by_size[n] for n in sizes], richardson_weights(h, load["order"]),
-        unloading_weights, who="study mesh --converged", attrs={
+        runs, richardson_weights(h, load["order"])[:2],
+        unloading_weights[:2], who="study mesh --converged", attrs={
             "kind": f"extrapolated to h -> 0 from L/{sizes[0]} and L/{sizes[1]}",
             "elements_per_box": json.dumps([int(n) for n in sizes]),
             "loading_order": float(load["order"]),
@@ -152,10 +154,36 @@ def converged_tables(branches_by_size: dict, result: dict, fine_with_error, fit_
     quality = {k: v for k, v in fine_with_error.quality.items()
                if k.startswith("discretization_")}
     quality["discretization_extrapolated"] = Quantity(1, "1")
+    quality["discretization_branches_left_out"] = Quantity(len(left_out), "1")
     quality["discretization_sound_speed_extrapolated"] = Quantity(int(peaks["asymptotic"]),
                                                                   "1")
     return dataclasses.replace(fitted, discretization_error=_band_on(fitted, result),
                                quality={**fitted.quality, **quality}), combined, None
+
+
+def matched_branches(runs: list) -> tuple[list, list]:
+    """The runs (Branches) with the unloading branches every one of them has: matched by their
+    peak density to the first run's, within half the first run's smallest spacing of peaks
+    (a peak lands a little past the requested rho_max, differently on each mesh; a branch
+    whose RVE does not settle is dropped by the build). Returns (runs, the first run's
+    rho_max of each branch left out)."""
+    first = runs[0]
+    peaks = np.array([b.rho_max for b in first.unloading])
+    reach = 0.5 * float(np.min(np.diff(np.sort(peaks)))) if len(peaks) > 1 else np.inf
+    keep, left_out = [], []
+    for k, rho_max in enumerate(peaks):
+        found = []
+        for run in runs[1:]:
+            other = np.array([b.rho_max for b in run.unloading])
+            j = int(np.argmin(np.abs(other - rho_max))) if len(other) else -1
+            found.append(j if j >= 0 and abs(other[j] - rho_max) < reach else None)
+        if all(j is not None for j in found):
+            keep.append([k] + found)
+        else:
+            left_out.append(float(rho_max))
+    aligned = [dataclasses.replace(run, unloading=[run.unloading[row[i]] for row in keep])
+               for i, run in enumerate(runs)]
+    return aligned, left_out
 
 
 def _band_on(tables, result: dict) -> dict:
@@ -193,12 +221,16 @@ def write_converged_file(path: Path, fine_cfg, done: dict, result: dict, fine_wi
     keep = tables.loading_density <= tables.last_simulated_density * (1 + 1e-12)
     ext = result["loading"]["extrapolated"]
     fine_keep = result["fine"].loading_density <= result["fine"].last_simulated_density * (1 + 1e-12)
+    left = int(tables.quality["discretization_branches_left_out"].value)
+    dropped = (f"; {left} unloading branch(es) of the finest mesh left out: the next size "
+               "has none from that peak") if left else ""
     return [f"--converged {path}: the tables extrapolated to h -> 0 (loading order "
             f"{result['loading']['order']:.2f}; c(rho_max) " +
             (f"order {result['peaks']['order']:.2f}" if result["peaks"]["asymptotic"] else
              "the finest mesh's, its sizes not in the asymptotic range") +
             f"); largest loading pressure {tables.loading_pressure[keep].max() / MPA:.4g} MPa "
-            f"(the study's extrapolated curve: {ext[fine_keep].max() / MPA:.4g} MPa)"]
+            f"(the study's extrapolated curve: {ext[fine_keep].max() / MPA:.4g} MPa)"
+            f"{dropped}"]
 
 
 def report_lines(done: dict, result: dict, tables) -> list[str]:
