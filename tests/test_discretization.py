@@ -240,12 +240,11 @@ def test_the_mesh_study_writes_the_finest_tables_with_their_error(tmp_path):
                                       "--no-progress", "--out", str(out),
                                       "--converged", str(converged)])
     assert result.exit_code == 0, result.output
-    # the tiny sizes' loading is in the asymptotic range (observed order 2.6), c is not
-    assert f"--converged {converged}: the tables extrapolated to h -> 0" in result.output
-    assert "c(rho_max) the finest mesh's" in result.output
+    # the tiny sizes' loading is in the asymptotic range (observed order 2.6)
+    assert f"--converged {converged}: the loading extrapolated to h -> 0" in result.output
+    assert "c(rho_max) and the unloading shapes the finest mesh's (L/9)" in result.output
     limit = read_eos_file(converged)
     assert limit.tables.quality["discretization_extrapolated"].value == 1
-    assert limit.tables.quality["discretization_sound_speed_extrapolated"].value == 0
     assert "observed order" in result.output and "finest mesh L/9" in result.output
     eos = read_eos_file(out)
     assert set(eos.tables.discretization_error) == {"loading", "sound_speed", "unloading"}
@@ -373,14 +372,17 @@ def test_the_converged_tables_are_the_limit_of_known_branches(tmp_path):
     # the finest mesh is 12 % above the limit, the converged tables on it
     assert np.min(fine.loading_pressure_at(rho) / exact) > 1.1
     np.testing.assert_allclose(tables.loading_pressure_at(rho), exact, rtol=1e-6)
-    # c^2 is what the branches' slopes combine: the order-q term goes, (0.3 x^q)^2 stays
-    np.testing.assert_allclose(tables.sound_speed_c, _limit_c(tables.sound_speed_rho_max),
-                               rtol=3e-4)
-    assert np.max(np.abs(fine.sound_speed_c / _limit_c(fine.sound_speed_rho_max) - 1)) > 0.007
-    # the band is the study's: it holds the finest mesh's values about the extrapolated ones
+    # the band is the study's: it holds the finest mesh's loading about the extrapolated one
     band = tables.discretization_error["loading"][keep]
     assert np.all(np.abs(fine.loading_pressure_at(rho) - tables.loading_pressure_at(rho))
                   <= band)
+    # c(rho_max) is the finest mesh's (0.75 % below the limit), its band holds the limit's
+    np.testing.assert_array_equal(tables.sound_speed_c, fine.sound_speed_c)
+    assert np.max(fine.sound_speed_c / _limit_c(fine.sound_speed_rho_max) - 1) < -0.007
+    inside = (tables.c_curve_density >= tables.sound_speed_rho_max[0]) & \
+        (tables.c_curve_density <= tables.sound_speed_rho_max[-1])
+    assert np.all(np.abs(tables.c_curve_c - _limit_c(tables.c_curve_density))[inside]
+                  <= tables.discretization_error["sound_speed"][inside])
     assert tables.quality["discretization_extrapolated"].value == 1
     # an EOS file like any other, whose exports say what the table is
     packing = Packing(centers=[[0.1, 0.1, 0.1]], radii=[0.1], box_length=1.0, seed=1)
@@ -425,21 +427,3 @@ def test_combined_branches_are_the_weighted_sum_of_the_runs():
                                                                 2500.0))],
                          [0.5, 0.5], [0.5, 0.5], attrs={"kind": "test"}, who="test")
 
-
-def test_branches_are_matched_by_their_peak_across_meshes():
-    """A peak lands a little past the requested rho_max, differently on each mesh, and a build
-    drops a branch whose RVE does not settle: the converged tables use the branches both
-    finest meshes have."""
-    from porous_eos.studies.mesh_convergence import matched_branches
-
-    fine = synthetic_branches(rho_max=(1900.0, 2100.0, 2300.0, 2500.0))
-    coarse = synthetic_branches(rho_max=(2104.0, 2297.0, 2505.0))
-    (a, b), left_out = matched_branches([fine, coarse])
-    assert left_out == [1900.0]
-    assert [u.rho_max for u in a.unloading] == [2100.0, 2300.0, 2500.0]
-    assert [u.rho_max for u in b.unloading] == [2104.0, 2297.0, 2505.0]
-    assert a.loading is fine.loading and b.loading is coarse.loading
-    # a peak nearer another branch than half the spacing matches nothing
-    far = synthetic_branches(rho_max=(2000.0, 2300.0, 2500.0))
-    (_, c), left_out = matched_branches([fine, far])
-    assert left_out == [1900.0, 2100.0] and [u.rho_max for u in c.unloading] == [2300.0, 2500.0]

@@ -5,7 +5,11 @@ of the checkout that ran them, so that checkout's code computes the keys). Every
 in the cache; the report says which is not.
 
     python validation/mesh_study_from_cache.py --source OLD_CHECKOUT/ --preset draft \\
-        --elements-per-box 12,16,24,32 --out draft_mesh.h5 [--config faceted.yaml]
+        --elements-per-box 12,16,24,32 --out draft_mesh.h5 [--config faceted.yaml] \
+        [--converged limit.h5]
+
+``--converged``: also the tables extrapolated to h -> 0, as ``study mesh --converged`` writes
+them, where the sizes are in the asymptotic range.
 """
 
 from __future__ import annotations
@@ -54,6 +58,8 @@ def main(argv=None) -> int:
     parser.add_argument("--elements-per-box", required=True)
     parser.add_argument("--cache", default=None, help="the result cache (default: the study's)")
     parser.add_argument("--out", required=True)
+    parser.add_argument("--converged", default=None,
+                        help="also write the tables extrapolated to h -> 0 (an EOS file)")
     args = parser.parse_args(argv)
 
     # The task keys as the source that ran the builds made them: its config schema and its
@@ -81,7 +87,8 @@ def main(argv=None) -> int:
             outcome.cached += 1
     peaks = keys["peaks"]
     out = Path(args.out)
-    report = finish_mesh_study(cfg, peaks, done, outcome, out, out.with_suffix(".png"))
+    report = finish_mesh_study(cfg, peaks, done, outcome, out, out.with_suffix(".png"),
+                               converged=args.converged)
     for line in report.lines:
         print(line)
     return 0 if report.complete else 3

@@ -17,7 +17,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RESULTS = (("paper", "calibrated paper (h = L/40)"), ("standard", "standard (h = L/24)"),
+RESULTS = (("paper", "calibrated paper (h = L/40)"),
+           ("sjobo_converged", "converged calibration (h = L/32, 4-size band)"),
+           ("standard", "standard (h = L/24)"),
            ("paper_uncalibrated", "uncalibrated paper (h = L/40, 2026-12-14)"))
 #: results whose c from the RVE's static tangent at rest gets a row of its own (the stairs'
 #: fit can leave a loose branch's c undetermined; the tangent is the independent measure)

@@ -30,17 +30,21 @@ Error
         /study/sound_speed    rho_max (kg/m^3); c (n_sizes, n) m/s, and the same
 
 The converged tables (``--converged PATH``)
-    Where the loading's sizes are in the asymptotic range, a second EOS file holds the tables
-    extrapolated to h -> 0: every size's *raw* branches are combined with the Richardson
-    weights of the observed order (:func:`porous_eos.discretization.richardson_weights`, the
-    two finest sizes; the loading with the loading's order, each unloading branch with
-    c(rho_max)'s, or the finest mesh's branches where c's sizes are not in the asymptotic
-    range) and fitted by the same fitter as one build, so they are tables like any other and
-    every exporter takes them. Their ``discretization_error`` is the study's band (the grid
-    convergence index, Fs 1.25), now about the extrapolated values, which it holds the
-    finest mesh's values within; ``/quality/discretization_extrapolated`` is 1. Outside the
-    asymptotic range there is no converged answer and no file: the report says so, and the
-    finest tables with their band are the answer.
+    Where the loading's sizes are in the asymptotic range, a second EOS file holds the
+    loading extrapolated to h -> 0: the two finest sizes' *raw* loading histories combined
+    with the Richardson weights of the observed order
+    (:func:`porous_eos.discretization.richardson_weights`) and fitted, with the finest mesh's
+    unloading branches, by the same fitter as one build, so they are tables like any other
+    and every exporter takes them. c(rho_max) and the unloading shapes stay the finest
+    mesh's: a quasi-static branch is a handful of stairs, and stairs combined across meshes
+    on a density grid do not give the combination of their slopes. The file's
+    ``discretization_error`` is the study's band (the grid convergence index), which holds
+    the finest mesh's loading about the extrapolated one and the extrapolated c about the
+    finest c; ``/quality/discretization_extrapolated`` is 1. Outside the asymptotic range
+    there is no converged answer and no file: the report says so, and the finest tables
+    with their band are the answer. Three sizes in the range are weak evidence at close
+    ratios (a coarse size off the power law can still give an order in [0.5, 4]): give a
+    fourth, which must confirm the order.
 """
 
 from __future__ import annotations
@@ -52,7 +56,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..branches import combine_branches
+from ..branches import combine_histories
 from ..discretization import discretization, richardson_weights, with_discretization_error
 from ..errors import ConfigError
 from ..io import atomic_path, write_dataset
@@ -135,55 +139,28 @@ def converged_tables(branches_by_size: dict, result: dict, fine_with_error, fit_
 
     load, peaks = result["loading"], result["peaks"]
     if not load["asymptotic"]:
-        return None, None, ("no converged tables: the loading's sizes are not in the asymptotic "
-                      f"range ({_order_text(load)}); the finest mesh's tables with their band "
-                      "are the answer")
+        return None, None, ("no converged tables: the loading's sizes are not in the "
+                            f"asymptotic range ({_order_text(load)}); the finest mesh's tables "
+                            "with their band are the answer")
     sizes, h = result["sizes"], result["h"]
-    unloading_weights = richardson_weights(h, peaks["order"]) if peaks["asymptotic"] else \
-        np.eye(len(h))[0]
-    # the weights are the two finest sizes'; a branch one of them lacks is left out
-    runs, left_out = matched_branches([branches_by_size[n] for n in sizes[:2]])
-    combined = combine_branches(
-        runs, richardson_weights(h, load["order"])[:2],
-        unloading_weights[:2], who="study mesh --converged", attrs={
-            "kind": f"extrapolated to h -> 0 from L/{sizes[0]} and L/{sizes[1]}",
-            "elements_per_box": json.dumps([int(n) for n in sizes]),
-            "loading_order": float(load["order"]),
-            "sound_speed_order": float(peaks["order"]) if peaks["asymptotic"] else None})
+    fine, second = (branches_by_size[n] for n in sizes[:2])
+    # Only the loading is combined. A stair branch has a handful of points: combined across
+    # meshes on a density grid they no longer give the combination of their slopes (measured:
+    # c 5-10 % below the extrapolated c(rho_max) at L/24-L/32), so the unloading branches are
+    # the finest mesh's and the band holds the extrapolated c.
+    loading = combine_histories(
+        [fine.loading, second.loading], richardson_weights(h, load["order"])[:2],
+        loading=True, who="study mesh --converged",
+        attrs={"kind": f"loading extrapolated to h -> 0 from L/{sizes[0]} and L/{sizes[1]}",
+               "elements_per_box": json.dumps([int(n) for n in sizes]),
+               "loading_order": float(load["order"])})
+    combined = dataclasses.replace(fine, loading=loading)
     fitted = fit_branches(combined, fit_cfg)
     quality = {k: v for k, v in fine_with_error.quality.items()
                if k.startswith("discretization_")}
     quality["discretization_extrapolated"] = Quantity(1, "1")
-    quality["discretization_branches_left_out"] = Quantity(len(left_out), "1")
-    quality["discretization_sound_speed_extrapolated"] = Quantity(int(peaks["asymptotic"]),
-                                                                  "1")
     return dataclasses.replace(fitted, discretization_error=_band_on(fitted, result),
                                quality={**fitted.quality, **quality}), combined, None
-
-
-def matched_branches(runs: list) -> tuple[list, list]:
-    """The runs (Branches) with the unloading branches every one of them has: matched by their
-    peak density to the first run's, within half the first run's smallest spacing of peaks
-    (a peak lands a little past the requested rho_max, differently on each mesh; a branch
-    whose RVE does not settle is dropped by the build). Returns (runs, the first run's
-    rho_max of each branch left out)."""
-    first = runs[0]
-    peaks = np.array([b.rho_max for b in first.unloading])
-    reach = 0.5 * float(np.min(np.diff(np.sort(peaks)))) if len(peaks) > 1 else np.inf
-    keep, left_out = [], []
-    for k, rho_max in enumerate(peaks):
-        found = []
-        for run in runs[1:]:
-            other = np.array([b.rho_max for b in run.unloading])
-            j = int(np.argmin(np.abs(other - rho_max))) if len(other) else -1
-            found.append(j if j >= 0 and abs(other[j] - rho_max) < reach else None)
-        if all(j is not None for j in found):
-            keep.append([k] + found)
-        else:
-            left_out.append(float(rho_max))
-    aligned = [dataclasses.replace(run, unloading=[run.unloading[row[i]] for row in keep])
-               for i, run in enumerate(runs)]
-    return aligned, left_out
 
 
 def _band_on(tables, result: dict) -> dict:
@@ -206,8 +183,8 @@ def write_converged_file(path: Path, fine_cfg, done: dict, result: dict, fine_wi
     """The converged EOS file where the sizes allow; the report's lines either way."""
     from ..table import write_eos_file
 
-    tables, branches, reason = converged_tables({n: r["branches"] for n, r in done.items()}, result,
-                                      fine_with_error, fine_cfg.fit)
+    tables, branches, reason = converged_tables(
+        {n: r["branches"] for n, r in done.items()}, result, fine_with_error, fine_cfg.fit)
     if tables is None:
         return [f"--converged {path}: not written, {reason}"]
     fine = done[result["sizes"][0]]
@@ -220,17 +197,14 @@ def write_converged_file(path: Path, fine_cfg, done: dict, result: dict, fine_wi
             branches=branches, tables=tables)
     keep = tables.loading_density <= tables.last_simulated_density * (1 + 1e-12)
     ext = result["loading"]["extrapolated"]
-    fine_keep = result["fine"].loading_density <= result["fine"].last_simulated_density * (1 + 1e-12)
-    left = int(tables.quality["discretization_branches_left_out"].value)
-    dropped = (f"; {left} unloading branch(es) of the finest mesh left out: the next size "
-               "has none from that peak") if left else ""
-    return [f"--converged {path}: the tables extrapolated to h -> 0 (loading order "
-            f"{result['loading']['order']:.2f}; c(rho_max) " +
-            (f"order {result['peaks']['order']:.2f}" if result["peaks"]["asymptotic"] else
-             "the finest mesh's, its sizes not in the asymptotic range") +
-            f"); largest loading pressure {tables.loading_pressure[keep].max() / MPA:.4g} MPa "
-            f"(the study's extrapolated curve: {ext[fine_keep].max() / MPA:.4g} MPa)"
-            f"{dropped}"]
+    fine_keep = result["fine"].loading_density <= \
+        result["fine"].last_simulated_density * (1 + 1e-12)
+    return [f"--converged {path}: the loading extrapolated to h -> 0 (order "
+            f"{result['loading']['order']:.2f}; largest pressure "
+            f"{tables.loading_pressure[keep].max() / MPA:.4g} MPa, the study's extrapolated "
+            f"curve {ext[fine_keep].max() / MPA:.4g} MPa); c(rho_max) and the unloading "
+            f"shapes the finest mesh's (L/{result['sizes'][0]}), with the band that holds "
+            "the extrapolated c"]
 
 
 def report_lines(done: dict, result: dict, tables) -> list[str]:
