@@ -390,7 +390,7 @@ def test_the_converged_tables_are_the_limit_of_known_branches(tmp_path):
                           packing=packing, mesh_summary={"n_tets": 1}, branches=combined,
                           tables=tables)
     text = exporters.export(read_tables(path), "autodyn", tmp_path / "c.txt").read_text()
-    assert "! tables extrapolated to h -> 0 (Richardson; 3 mesh sizes" in text
+    assert "! compaction pressure extrapolated to h -> 0 (Richardson; 3 mesh sizes" in text
 
 
 def test_no_converged_tables_outside_the_asymptotic_range():

@@ -514,6 +514,10 @@ def _contents_of(path) -> dict:
     (["calibrate", "--against", "nowhere.csv"],
      "--against: 'nowhere.csv' is neither 'sjobo' nor a CSV file that exists"),
     (["calibrate", "--bounds", "yield_stress=5:1"], "--bounds: 'yield_stress=5:1' must be"),
+    (["study", "mesh", "--converged", "limit.txt"],
+     "--converged: 'limit.txt' must end in .h5 or .hdf5 (an HDF5 EOS file)"),
+    (["study", "mesh", "--out", "m.h5", "--converged", "m.h5"],
+     "--converged: m.h5 is the --out file; give it another name"),
 ])
 def test_a_bad_option_value_is_one_line_and_exit_code_2(args, message, tmp_path):
     result = CliRunner().invoke(cli, args + ["--cache", str(tmp_path)])

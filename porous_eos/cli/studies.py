@@ -204,8 +204,9 @@ def porosity_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_ca
               help="The finest mesh's EOS file with /table/*/discretization_error (.h5); the "
                    "figure beside it (.png).")
 @click.option("--converged", type=click.Path(dir_okay=False), default=None,
-              help="Also write the tables extrapolated to h -> 0 to this EOS file (.h5), "
-                   "where the sizes are in the asymptotic range (three or more sizes).")
+              help="Also write the tables with the loading extrapolated to h -> 0 to this "
+                   "EOS file (.h5), where the sizes are in the asymptotic range (three or "
+                   "more sizes; c and the unloading stay the finest mesh's).")
 def mesh_cmd(preset, config_file, seed, workers, scheduler, cache_dir, no_cache, progress,
              sizes, grains, out, converged):
     """Mesh convergence: the same packing built at each mesh size; the finest tables with

@@ -59,10 +59,10 @@ def discretization_lines(tables, system: UnitSystem) -> list[str]:
     sizes = (f"{n} mesh sizes, finest h = {finest / system.m:.3g} {system.length}, "
              f"loading {how} {order:.2g}")
     if value("discretization_extrapolated", 0):
-        # study mesh --converged: the values are the h -> 0 limit, the band is about them
-        return [f"tables extrapolated to h -> 0 (Richardson; {sizes}); their discretization "
-                "error (grid convergence index, about the extrapolated values): " +
-                "; ".join(parts)]
+        # study mesh --converged: the loading is the h -> 0 limit, c the finest mesh's
+        return [f"compaction pressure extrapolated to h -> 0 (Richardson; {sizes}), sound "
+                "speed and unloading of the finest mesh; discretization error (grid "
+                "convergence index): " + "; ".join(parts)]
     return [f"discretization error (grid convergence index; {sizes}): " + "; ".join(parts)]
 
 
