@@ -145,9 +145,9 @@ def converged_tables(branches_by_size: dict, result: dict, fine_with_error, fit_
     sizes, h = result["sizes"], result["h"]
     fine, second = (branches_by_size[n] for n in sizes[:2])
     # Only the loading is combined. A stair branch has a handful of points: combined across
-    # meshes on a density grid they no longer give the combination of their slopes (measured:
-    # c 5-10 % below the extrapolated c(rho_max) at L/24-L/32), so the unloading branches are
-    # the finest mesh's and the band holds the extrapolated c.
+    # meshes on a density grid they no longer give the combination of their slopes (README,
+    # "Mesh convergence"), so the unloading branches are the finest mesh's and the band holds
+    # the extrapolated c.
     loading = combine_histories(
         [fine.loading, second.loading], richardson_weights(h, load["order"])[:2],
         loading=True, who="study mesh --converged",
