@@ -32,6 +32,10 @@ import numpy as np
 from .errors import FileFormatError, SimulationError, UserError
 from .io import atomic_h5, open_h5, reading, require_group, write_dataset
 
+#: two runs' branches are from the same peak within this fraction of its density (the walls
+#: overshoot the requested rho_max by about a per cent, differently on each mesh and packing)
+PEAK_MATCH_FRACTION = 0.02
+
 #: Name of the energy entry holding the work done by the walls on the RVE.
 EXTERNAL_WORK = "external_work"
 
@@ -391,6 +395,32 @@ def combine_histories(histories: list[Branch], weights, *, loading: bool, attrs:
         combined["wall_forces"] = weighted([r["wall_forces"] for r in rows])
     return Branch(density=grid, rho_max=None if loading else float(grid[0]),
                   attrs=dict(attrs), **combined)
+
+
+def matched_unloading(runs: list[Branches]) -> tuple[list[Branches], list[float]]:
+    """The runs with only the unloading branches every one of them has, matched by their peak
+    density to the first run's within half its smallest spacing of peaks and within
+    PEAK_MATCH_FRACTION of the peak: a peak lands a little past the requested rho_max,
+    differently in each run, and a build drops a branch whose RVE at rest keeps too little
+    pressure. Returns (the runs, the first run's rho_max of each branch left out)."""
+    import dataclasses
+
+    peaks = np.array([b.rho_max for b in runs[0].unloading])
+    spacing = 0.5 * float(np.min(np.diff(np.sort(peaks)))) if len(peaks) > 1 else np.inf
+    keep, left_out = [], []
+    for k, rho_max in enumerate(peaks):
+        reach = min(spacing, PEAK_MATCH_FRACTION * rho_max)
+        row = [k]
+        for run in runs[1:]:
+            others = np.array([b.rho_max for b in run.unloading])
+            j = int(np.argmin(np.abs(others - rho_max))) if len(others) else -1
+            row.append(j if j >= 0 and abs(others[j] - rho_max) < reach else None)
+        if None in row:
+            left_out.append(float(rho_max))
+        else:
+            keep.append(row)
+    return [dataclasses.replace(run, unloading=[run.unloading[row[i]] for row in keep])
+            for i, run in enumerate(runs)], left_out
 
 
 def combine_branches(runs: list[Branches], loading_weights, unloading_weights, *,

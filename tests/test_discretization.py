@@ -427,3 +427,36 @@ def test_combined_branches_are_the_weighted_sum_of_the_runs():
                                                                 2500.0))],
                          [0.5, 0.5], [0.5, 0.5], attrs={"kind": "test"}, who="test")
 
+
+
+def test_unloading_branches_are_matched_by_their_peak_across_runs():
+    """A peak lands a little past the requested rho_max, differently in each run, and a build
+    drops a branch whose RVE at rest keeps too little pressure: the branches every run has
+    are kept, matched by peak."""
+    from porous_eos.branches import matched_unloading
+
+    first = synthetic_branches(rho_max=(1900.0, 2100.0, 2300.0, 2500.0))
+    other = synthetic_branches(rho_max=(2104.0, 2297.0, 2505.0))
+    (a, b), left_out = matched_unloading([first, other])
+    assert left_out == [1900.0]
+    assert [u.rho_max for u in a.unloading] == [2100.0, 2300.0, 2500.0]
+    assert [u.rho_max for u in b.unloading] == [2104.0, 2297.0, 2505.0]
+    assert a.loading is first.loading and b.loading is other.loading
+    # a peak half a spacing away matches nothing
+    far = synthetic_branches(rho_max=(2000.0, 2300.0, 2500.0))
+    (_, c), left_out = matched_unloading([first, far])
+    assert left_out == [1900.0, 2100.0] and [u.rho_max for u in c.unloading] == [2300.0, 2500.0]
+
+
+def test_the_realizations_mean_leaves_out_a_branch_one_realization_lacks():
+    from porous_eos.studies.realizations import mean_branches
+
+    runs = [synthetic_branches(a=0.1), synthetic_branches(a=0.3, rho_max=(2100.0, 2300.0,
+                                                                          2500.0, 2700.0))]
+    mean, left_out = mean_branches(runs, [1, 2])
+    assert left_out == [1900.0] and len(mean.unloading) == 4
+    np.testing.assert_allclose(mean.loading.pressure, 0.2 * (mean.loading.density - 1650.0) ** 3,
+                               rtol=1e-3, atol=1.0)
+    with pytest.raises(UserError, match="no unloading branch is in every realization"):
+        mean_branches([synthetic_branches(rho_max=(1900.0,)),
+                       synthetic_branches(rho_max=(2500.0,))], [1, 2])

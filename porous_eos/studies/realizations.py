@@ -14,7 +14,9 @@ The mean EOS
     like any other. Loading: from the lowest initial density to the lowest last density, each
     realization's pressure taken as zero below its own initial density (the packing is loose
     there). Unloading branch k: over the densities every realization's branch k covers, from the
-    lowest of their peaks down.
+    lowest of their peaks down. Only the branches every realization has are averaged, matched
+    by their peak (a build drops a branch whose RVE at rest keeps too little pressure); the
+    report names each one left out, and /quality/realization_branches_left_out counts them.
 
 Spread and band
     The spread is the sample standard deviation (ddof = 1) over the realizations of each one's
@@ -52,7 +54,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..branches import Branches, combine_branches
+from ..branches import Branches, combine_branches, matched_unloading
 from ..errors import ConfigError, UserError
 from ..fit import fit_branches
 from ..io import atomic_path, write_dataset
@@ -105,12 +107,18 @@ def realization_tasks(cfg, seeds, peaks) -> list[Task]:
 
 # ---- averaging -----------------------------------------------------------------------------------
 
-def mean_branches(branches: list[Branches], seeds) -> Branches:
-    """The realizations' mean protocol (see the module docstring)."""
+def mean_branches(branches: list[Branches], seeds) -> tuple[Branches, list[float]]:
+    """The realizations' mean protocol (see the module docstring), over the unloading
+    branches every realization has (:func:`~porous_eos.branches.matched_unloading`); returns
+    it and the rho_max of each branch left out."""
+    matched, left_out = matched_unloading(branches)
+    if not matched[0].unloading:
+        raise UserError("realizations: no unloading branch is in every realization; there is "
+                        "no mean to fit")
     equal = np.full(len(branches), 1.0 / len(branches))
-    return combine_branches(branches, equal, equal, who="realizations", attrs={
+    return combine_branches(matched, equal, equal, who="realizations", attrs={
         "kind": "mean of realizations", "realizations": len(branches),
-        "seeds": json.dumps(list(seeds))})
+        "seeds": json.dumps(list(seeds))}), left_out
 
 
 def spread_of(tables_list, mean) -> dict:
@@ -191,7 +199,8 @@ def run_realizations(cfg, n: int, runner, out, log=print, figure=None) -> StudyR
         f"{band['relative_spread_max']:.1%} (where the mean is above 5 % of its largest "
         f"value); largest absolute deviation {band['largest_deviation'] / MPA:.3g} MPa at "
         f"{band['largest_deviation_density']:.0f} kg/m^3",
-    ] + lines
+    ] + [f"the mean leaves out the branch from {rho:.0f} kg/m^3: not every realization has "
+         "one (its RVE at rest kept too little pressure)" for rho in summary["left_out"]] + lines
     return StudyReport(out, figure, outcome, lines)
 
 
@@ -201,7 +210,7 @@ def write_realizations_file(out: Path, cfg, done, outcome) -> dict:
 
     seeds = [s for s, _ in done]
     tables_list = [r["tables"] for _, r in done]
-    averaged = mean_branches([r["branches"] for _, r in done], seeds)
+    averaged, left_out = mean_branches([r["branches"] for _, r in done], seeds)
     fitted = fit_branches(averaged, cfg.fit)
     band = loading_band(tables_list, fitted, seeds)
     c_band = sound_speed_band(tables_list, fitted)
@@ -212,6 +221,7 @@ def write_realizations_file(out: Path, cfg, done, outcome) -> dict:
         "realization_largest_relative_deviation": Quantity(band["largest_relative_deviation"],
                                                            "1"),
         "realization_relative_spread_max": Quantity(band["relative_spread_max"], "1"),
+        "realization_branches_left_out": Quantity(len(left_out), "1"),
     })
     # NaN, as it has always been: the realizations' meshes do not come back from the workers
     # (before, n_tets was looked up among /mesh attributes, which do not hold it)
@@ -224,7 +234,7 @@ def write_realizations_file(out: Path, cfg, done, outcome) -> dict:
             _write_study_group(f.create_group("study"), cfg, done, tables_list, band, c_band,
                                outcome)
     return {"band": band, "sound_speed_band": c_band, "mean": mean, "seeds": seeds,
-            "tables": tables_list}
+            "tables": tables_list, "left_out": left_out}
 
 
 def _write_study_group(g, cfg, done, tables_list, band, c_band, outcome) -> None:
