@@ -163,7 +163,10 @@ def test_a_build_killed_at_a_random_point_resumes_to_the_same_eos_file(
         assert len(said) == 1, said
         line = said[0]
         assert line.startswith(f"interrupted by {signum.name} {where}"), line
-        assert "kg/m^3" in line and "checkpointed" in line, line
+        # a stair's checkpoint, or the stop between two branches when the delay outlasts a
+        # branch (a fast machine: seen once in CI, "in unloading 2/2 ... before it started")
+        assert "kg/m^3" in line and ("checkpointed" in line or "before it started" in line), \
+            line
         assert line.endswith(f"resume with: porous-eos build --config {config} --out {out} "
                              "--resume"), line
         _assert_checkpointed_where_it_says(line, tmp_path / "o.h5.work" / "simulation")
