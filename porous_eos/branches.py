@@ -23,7 +23,7 @@ stored or dissipated inside the RVE (``kinetic``, ``elastic``, ``plastic``, ``co
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import h5py
@@ -403,8 +403,6 @@ def matched_unloading(runs: list[Branches]) -> tuple[list[Branches], list[float]
     PEAK_MATCH_FRACTION of the peak: a peak lands a little past the requested rho_max,
     differently in each run, and a build drops a branch whose RVE at rest keeps too little
     pressure. Returns (the runs, the first run's rho_max of each branch left out)."""
-    import dataclasses
-
     peaks = np.array([b.rho_max for b in runs[0].unloading])
     spacing = 0.5 * float(np.min(np.diff(np.sort(peaks)))) if len(peaks) > 1 else np.inf
     keep, left_out = [], []
@@ -419,7 +417,7 @@ def matched_unloading(runs: list[Branches]) -> tuple[list[Branches], list[float]
             left_out.append(float(rho_max))
         else:
             keep.append(row)
-    return [dataclasses.replace(run, unloading=[run.unloading[row[i]] for row in keep])
+    return [replace(run, unloading=[run.unloading[row[i]] for row in keep])
             for i, run in enumerate(runs)], left_out
 
 

@@ -242,10 +242,8 @@ def _norm_scale(key: str, fine):
         values = np.abs(values)
         return np.maximum(values, KNOT_ERROR_FLOOR * float(values.max()))
 
-    simulated = fine.last_simulated_density * (1 + 1e-12)
     if key == "loading":
-        return np.where(fine.loading_density <= simulated, floored(fine.loading_pressure),
-                        np.inf)
+        return np.where(fine.simulated, floored(fine.loading_pressure), np.inf)
     if key == "sound_speed":
         inside = (fine.c_curve_density >= fine.sound_speed_rho_max.min()) & \
                  (fine.c_curve_density <= fine.sound_speed_rho_max.max())
@@ -258,7 +256,7 @@ def _norm_scale(key: str, fine):
 def with_discretization_error(fine, result: dict):
     """The finest tables with their discretization error and its summary in /quality."""
     loading, peaks = result["loading"], result["peaks"]
-    keep = fine.loading_density <= fine.last_simulated_density * (1 + 1e-12)
+    keep = fine.simulated
     from .knots import KNOT_ERROR_FLOOR
 
     # floored at 5 % of the simulated top, not of the extension beyond it (gigapascals of

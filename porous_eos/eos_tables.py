@@ -196,6 +196,12 @@ class EosTables(EosCurves):
     def solid_sound_speed(self) -> float:
         return float(np.sqrt(self.bulk_modulus / self.solid_density))
 
+    @property
+    def simulated(self) -> np.ndarray:
+        """Which points of the loading curve (``loading_density``) lie in the simulated range,
+        not in the extension beyond it (with a relative margin for the last point's rounding)."""
+        return self.loading_density <= self.last_simulated_density * (1 + 1e-12)
+
     # ---- checks the exporters rely on ---------------------------------------------------
     def check_monotone(self) -> None:
         """Raise :class:`FitError` naming the first table that is not monotone."""

@@ -340,8 +340,8 @@ def _limit_c(rho_max):
 
 def _study_of_known_branches(sizes, loading_order=1.3, c_order=2.0):
     """Branches and fitted tables at each size whose loading pressure is the limit times
-    1 + 3 (12 h/L)^p and whose c is the limit's times 1 - 0.3 (12 h/L)^q: the h -> 0 tables
-    are the limit's. Returns (branches by size, discretization result, finest with error,
+    1 + 0.3 (12 h/L)^p and whose c is the limit's times 1 - 0.03 (12 h/L)^q: the h -> 0
+    tables are the limit's. Returns (branches by size, discretization result, finest with error,
     fit config)."""
     cfg = load_config("draft")
     box = 1.0e-3
@@ -349,8 +349,8 @@ def _study_of_known_branches(sizes, loading_order=1.3, c_order=2.0):
     for n in sizes:
         x = 12.0 / n
         branches[n] = synthetic_branches(
-            points=400, a=LIMIT_A * (1.0 + 3.0 * x ** loading_order * 0.1),
-            sound_speed=lambda rm, x=x: _limit_c(rm) * (1.0 - 0.3 * x ** c_order * 0.1))
+            points=400, a=LIMIT_A * (1.0 + 0.3 * x ** loading_order),
+            sound_speed=lambda rm, x=x: _limit_c(rm) * (1.0 - 0.03 * x ** c_order))
     tables = {n: fit_branches(b, cfg.fit) for n, b in branches.items()}
     result = discretization(tables, box)
     return branches, result, with_discretization_error(tables[max(sizes)], result), cfg.fit

@@ -137,7 +137,7 @@ def converged_tables(branches_by_size: dict, result: dict, fine_with_error, fit_
     from ..fit import fit_branches
     from ..quantity import Quantity
 
-    load, peaks = result["loading"], result["peaks"]
+    load = result["loading"]
     if not load["asymptotic"]:
         return None, None, ("no converged tables: the loading's sizes are not in the "
                             f"asymptotic range ({_order_text(load)}); the finest mesh's tables "
@@ -195,10 +195,9 @@ def write_converged_file(path: Path, fine_cfg, done: dict, result: dict, fine_wi
             "elements_per_box": int(result["sizes"][0]),
             "n_tets": int(fine["summary"].get("n_tets", 0))},
             branches=branches, tables=tables)
-    keep = tables.loading_density <= tables.last_simulated_density * (1 + 1e-12)
+    keep = tables.simulated
     ext = result["loading"]["extrapolated"]
-    fine_keep = result["fine"].loading_density <= \
-        result["fine"].last_simulated_density * (1 + 1e-12)
+    fine_keep = result["fine"].simulated
     return [f"--converged {path}: the loading extrapolated to h -> 0 (order "
             f"{result['loading']['order']:.2f}; largest pressure "
             f"{tables.loading_pressure[keep].max() / MPA:.4g} MPa, the study's extrapolated "
@@ -300,7 +299,7 @@ def write_mesh_study_file(out: Path, cfg, done: dict, result: dict, tables, outc
                         ("wall_time_s", float(r["wall_time_s"]), "s")):
                     c.attrs[name] = value
                     c.attrs[f"{name}_units"] = units
-                keep = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
+                keep = t.simulated
                 write_dataset(c, "loading_density", t.loading_density[keep], "kg/m^3")
                 write_dataset(c, "loading_pressure", t.loading_pressure[keep], "Pa")
                 write_dataset(c, "sound_speed_rho_max", t.sound_speed_rho_max, "kg/m^3")
@@ -331,7 +330,7 @@ def plot_mesh_study(path: Path, done: dict, result: dict, cfg) -> Path:
     import matplotlib.pyplot as plt
 
     fine = result["fine"]
-    keep = fine.loading_density <= fine.last_simulated_density * (1 + 1e-12)
+    keep = fine.simulated
     rho = fine.loading_density[keep]
     load = result["loading"]
     fig, (ax, dev, cax) = plt.subplots(3, 1, figsize=(7, 10), sharex=True,
@@ -339,7 +338,7 @@ def plot_mesh_study(path: Path, done: dict, result: dict, cfg) -> Path:
     ext = load["extrapolated"][keep]
     for k, n in enumerate(result["sizes"]):
         t = done[n]["tables"]
-        tk = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
+        tk = t.simulated
         ax.plot(t.loading_density[tk], t.loading_pressure[tk] / MPA, "-", color=f"C{k}",
                 lw=1.0, label=f"L/{n}")
         big = ext > RELATIVE_PANEL_FLOOR

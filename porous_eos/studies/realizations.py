@@ -133,7 +133,7 @@ def spread_of(tables_list, mean) -> dict:
 
 
 def loading_band(tables_list, mean, seeds) -> dict:
-    keep = mean.loading_density <= mean.last_simulated_density * (1 + 1e-12)
+    keep = mean.simulated
     rho = mean.loading_density[keep]
     curves = np.array([t.loading_pressure_at(rho) for t in tables_list])
     average = curves.mean(axis=0)
@@ -275,7 +275,7 @@ def _write_study_group(g, cfg, done, tables_list, band, c_band, outcome) -> None
         r.attrs["wall_time_s"] = float(result["wall_time_s"])
         r.attrs["wall_time_s_units"] = "s"
         r.attrs["worker"] = str(result["worker"])
-        keep = tables.loading_density <= tables.last_simulated_density * (1 + 1e-12)
+        keep = tables.simulated
         write_dataset(r, "loading_density", tables.loading_density[keep], "kg/m^3")
         write_dataset(r, "loading_pressure", tables.loading_pressure[keep], "Pa")
         raw = result["branches"].loading
@@ -303,7 +303,7 @@ def plot_realizations(out: Path, path: Path, summary: dict) -> Path:
                  label=f"seed {seed}")
     ax.fill_between(rho, (band["mean"] - band["std"]) / MPA, (band["mean"] + band["std"]) / MPA,
                     color="C0", alpha=0.25, label="mean ± 1σ")
-    keep = mean.loading_density <= mean.last_simulated_density * (1 + 1e-12)
+    keep = mean.simulated
     ax.plot(mean.loading_density[keep], mean.loading_pressure[keep] / MPA, "-", color="k",
             lw=1.5, label="mean EOS (fitted)")
     dev.axhline(0.0, color="k", lw=0.8)

@@ -390,7 +390,7 @@ def model_from_eos_file(path) -> ModelEos:
 
     eos = read_eos_file(path)
     t = eos.tables
-    keep = t.loading_density <= t.last_simulated_density * (1 + 1e-12)
+    keep = t.simulated
     bands = [(name, source) for name, source in
              (("discretization", t.discretization_error), ("realizations", t.spread)) if source]
     # each source on the curves validated: the simulated loading, c at the branches
