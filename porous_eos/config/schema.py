@@ -146,6 +146,11 @@ class ContactConfig:
     penalty_scale: float = spec(
         "LS-DYNA SLSFAC: segment stiffness k = penalty_scale * K * A^2 / V (A face area, "
         "V volume of the tet that owns the face)", "-", min=0.0, min_exclusive=True, max=10.0)
+    interface_stiffness: float = spec(
+        "rough grains: normal stiffness per unit area of the grains' asperity layer, in series "
+        "with the penalty (an interface traction t closes the layer by t / this; the stick "
+        "spring follows the node's softened k); 0 = smooth grains, the penalty alone",
+        "Pa/m", min=0.0)
     max_omega_dt: float = spec(
         "stiffness cap: the assembled contact keeps omega * dt_solid <= this (each spring "
         "sqrt(k (1/m_node + 1/m_lightest_node_of_other_body)) * dt_solid <= this/sqrt(2), "

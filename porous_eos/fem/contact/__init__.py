@@ -34,6 +34,12 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   the solid's proven stable step) the squares add, and dt = s dt_solid is stable for
   s <= :func:`time_step_factor` (beta) = 1/sqrt(1 + beta^2/4): 0.819 for beta = 1.4 (the
   config refuses a larger ``fem.time_step_safety``).
+* **Rough grains** (optional, ``contact.interface_stiffness`` = k_n, Pa/m): a grain's asperity
+  layer as a linear spring of k_n per unit area of contact, in series with each node's penalty:
+  k = k_pen k_r / (k_pen + k_r), k_r = k_n A_node / 2 (A_node the tributary area; half because
+  both sides' nodes press, each through its own spring). Unlike the penalty's own gap it is a
+  property of the surface, the same at every h. The cap, the edge pass and the stick spring
+  act on the softened k.
 * **Edge to edge** (optional, ``contact.edge_to_edge``): two faceted surfaces can interleave
   with every node of each outside the other (a ridge of one passing under a ridge of the
   other between their nodes), which node-to-surface cannot see. The edge pass finds surface

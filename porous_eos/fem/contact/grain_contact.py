@@ -13,7 +13,8 @@ from .broad_phase import build_candidates, surface_travel, triangle_moves
 from .edges import (build_edge_pairs, edge_springs, evaluate_edge_pairs, scatter_edge_forces,
                     surface_edges)
 from .narrow_phase import narrow_phase, new_records, scatter_forces
-from .setup import face_stiffness, surface_arrays, surface_element_size, tributary_areas
+from .setup import (face_stiffness, interface_node_stiffness, surface_arrays,
+                    surface_element_size, tributary_areas)
 
 
 @dataclass(frozen=True)
@@ -35,12 +36,13 @@ class GrainContact:
     node_body (n_nodes,), k_face (n_tris,) N/m (see :func:`face_stiffness`), node_mass (n_nodes,)
     kg (lumped), element_size h (m) scaling reach and margin, config the ``contact`` config
     section (:class:`porous_eos.config.ContactConfig`, the one source of the defaults),
-    dt_solid the solid's stable time step (s; None = no stiffness cap).
+    dt_solid the solid's stable time step (s; None = no stiffness cap), k_interface (n_nodes,)
+    N/m the nodes' springs of a rough surface layer in series with the penalty (None: smooth).
     """
 
     def __init__(self, tris, tri_body, node_body, k_face, node_mass, element_size, config, *,
-                 dt_solid=None):
-        self.surface = surface_arrays(tris, tri_body, node_body, k_face, node_mass)
+                 dt_solid=None, k_interface=None):
+        self.surface = surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface)
         self.k_face = np.ascontiguousarray(k_face, dtype=np.float64)
         self.element_size = float(element_size)
         self.reach = config.penetration_limit * self.element_size
@@ -84,8 +86,12 @@ class GrainContact:
         surface = mesh.outward_surface(nodes)
         k_face = face_stiffness(nodes, surface, mesh.tets[mesh.surface_owners()], bulk_modulus,
                                 config.penalty_scale)
+        k_interface = interface_node_stiffness(nodes, surface, len(nodes),
+                                               config.interface_stiffness) \
+            if config.interface_stiffness > 0 else None
         return cls(surface, mesh.surface_body, mesh.node_body, k_face, node_mass,
-                   surface_element_size(nodes, surface), config, dt_solid=dt_solid)
+                   surface_element_size(nodes, surface), config, dt_solid=dt_solid,
+                   k_interface=k_interface)
 
     def set_solid_time_step(self, dt_solid):
         """The solid's stable step (s) that bounds the springs; None removes the cap."""

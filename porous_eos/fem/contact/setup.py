@@ -26,9 +26,11 @@ class Surface(NamedTuple):
     body_inv_mass_max: np.ndarray  # (n_bodies,) 1/kg, of the lightest surface node per body
 
 
-def surface_arrays(tris, tri_body, node_body, k_face, node_mass) -> Surface:
+def surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface=None) -> Surface:
     """The :class:`Surface` of triangles ``tris`` with bodies ``tri_body``, node bodies
-    ``node_body``, face stiffness ``k_face`` (N/m) and lumped nodal masses (kg)."""
+    ``node_body``, face stiffness ``k_face`` (N/m) and lumped nodal masses (kg).
+    ``k_interface`` (n_nodes,) N/m: each node's spring of a rough surface layer
+    (:func:`interface_node_stiffness`), in series with its penalty; None for smooth grains."""
     tris = np.ascontiguousarray(tris, dtype=np.int64)
     tri_body = np.ascontiguousarray(tri_body, dtype=np.int64)
     node_body = np.ascontiguousarray(node_body, dtype=np.int64)
@@ -39,6 +41,10 @@ def surface_arrays(tris, tri_body, node_body, k_face, node_mass) -> Surface:
     with np.errstate(divide="ignore"):
         node_inv_mass = np.where(node_mass > 0, 1.0 / node_mass, 0.0)
     k_node = node_stiffness(tris, k_face, len(node_body))
+    if k_interface is not None:
+        k_interface = np.asarray(k_interface, dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k_node = np.where(k_node > 0, k_node * k_interface / (k_node + k_interface), 0.0)
     n_bodies = int(tri_body.max()) + 1 if len(tri_body) else 0
     body_inv_mass_max = np.zeros(n_bodies)
     np.maximum.at(body_inv_mass_max, tri_body.repeat(3), node_inv_mass[tris.ravel()])
@@ -58,6 +64,18 @@ def node_stiffness(tris, k_face, n_nodes):
     total = np.bincount(tris.ravel(), np.repeat(k_face, 3), minlength=n_nodes)
     count = np.bincount(tris.ravel(), minlength=n_nodes)
     return np.where(count > 0, total / np.maximum(count, 1), 0.0)
+
+
+def interface_node_stiffness(nodes, tris, n_nodes, interface_stiffness):
+    """Each surface node's share of a rough layer of normal stiffness ``interface_stiffness``
+    per unit area (Pa/m): k_n A_node / 2 (N/m), A_node its tributary area (a third of each of its
+    triangles). Half, because the contact is symmetric: at an interface the nodes of both
+    sides press, each through its own spring, so the two passes together give k_n per unit
+    area of the interface."""
+    tris = np.asarray(tris, dtype=np.int64)
+    third = np.repeat(triangle_areas(np.asarray(nodes, np.float64), tris) / 3.0, 3)
+    area = np.bincount(tris.ravel(), third, minlength=n_nodes)
+    return 0.5 * float(interface_stiffness) * area
 
 
 def triangle_areas(x, tris):

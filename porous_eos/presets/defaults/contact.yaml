@@ -4,6 +4,10 @@ contact:
   # grain: beyond pore closure it is what keeps c below sqrt(K/rho) (validation/results/contact/);
   # at 0.1 two spheres press with half the Hertz force (tests/test_contact_solver.py)
   penalty_scale: 4.0
+  # Smooth grains. A rough grain's asperities are a compliance in series with the grain: per
+  # unit area of contact, a traction t closes them by t / interface_stiffness (Pa/m); it is a
+  # property of the surface, so it does not change with h as the penalty does
+  interface_stiffness: 0.0
   max_omega_dt: 1.4         # lets the stiffer springs act (at 0.8 the cap binds); needs
                             #   fem.time_step_safety <= 1/sqrt(1 + 1.4^2/4) = 0.819
   friction: 0.0             # frictionless by default
