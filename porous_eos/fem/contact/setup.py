@@ -72,10 +72,15 @@ def interface_node_stiffness(nodes, tris, n_nodes, interface_stiffness):
     triangles). Half, because the contact is symmetric: at an interface the nodes of both
     sides press, each through its own spring, so the two passes together give k_n per unit
     area of the interface."""
+    return 0.5 * float(interface_stiffness) * node_areas(nodes, tris, n_nodes)
+
+
+def node_areas(nodes, tris, n_nodes):
+    """Each node's tributary area (m^2): a third of each of its surface triangles (0 off the
+    surface); :func:`tributary_areas` is the same per surface node, in the contact's steps."""
     tris = np.asarray(tris, dtype=np.int64)
     third = np.repeat(triangle_areas(np.asarray(nodes, np.float64), tris) / 3.0, 3)
-    area = np.bincount(tris.ravel(), third, minlength=n_nodes)
-    return 0.5 * float(interface_stiffness) * area
+    return np.bincount(tris.ravel(), third, minlength=n_nodes)
 
 
 def triangle_areas(x, tris):
