@@ -27,8 +27,8 @@ from porous_eos.table import read_eos_file  # noqa: E402
 REPORT_DENSITIES = (1739.5, 1873.8, 1997.0, 2143.8, 2250.0, 2500.0)
 
 
-def summary(path: Path) -> dict:
-    """The figures of one EOS file (SI)."""
+def summary(path: Path, densities=REPORT_DENSITIES) -> dict:
+    """The figures of one EOS file (SI), the loading pressure at ``densities`` (kg/m^3)."""
     eos = read_eos_file(path)
     t = eos.tables
     rows = []
@@ -40,7 +40,9 @@ def summary(path: Path) -> dict:
                      "loading_pressure": loading,
                      "settled_pressure": None if settled is None else float(settled),
                      "kept_at_rest": None if settled is None else float(settled) / loading,
-                     "c_tangent": kept_tangent_c(branch)})
+                     "c_tangent": kept_tangent_c(branch),
+                     # the compressed solid's bulk sound speed, what c tends to beyond closure
+                     "c_solid": float(np.sqrt(t.bulk_modulus / rho_max))})
     c = {float(r): (float(v), float(e)) for r, v, e in
          zip(t.sound_speed_rho_max, t.sound_speed_c, t.sound_speed_c_error)}
     for row in rows:
@@ -48,9 +50,9 @@ def summary(path: Path) -> dict:
         near = min(c, key=lambda r: abs(r - row["rho_max"])) if c else None
         ok = near is not None and abs(near - row["rho_max"]) < 0.02 * row["rho_max"]
         row["c"], row["c_error"] = c[near] if ok else (None, None)
-    return {"file": str(path), "initial_density": float(t.initial_density),
+    return {"file": path.name, "initial_density": float(t.initial_density),
             "loading": {f"{r:g}": float(np.interp(r, t.loading_density, t.loading_pressure))
-                        for r in REPORT_DENSITIES},
+                        for r in densities},
             "branches": rows,
             "curve": (np.asarray(t.loading_density), np.asarray(t.loading_pressure))}
 
@@ -103,14 +105,23 @@ def main(argv=None) -> int:
     parser.add_argument("eos_files", nargs="+")
     parser.add_argument("--labels", help="comma-separated, one per file (default: file names)")
     parser.add_argument("--out", required=True, help="report folder")
+    parser.add_argument("--densities", default=",".join(f"{r:g}" for r in REPORT_DENSITIES),
+                        help="comma-separated densities (kg/m^3) the loading pressure is "
+                             "reported at (default: SJOBO's measured points and 2500)")
     args = parser.parse_args(argv)
+    try:
+        densities = tuple(float(r) for r in args.densities.split(","))
+    except ValueError:
+        print(f"Error: --densities: {args.densities!r} must be comma-separated numbers (kg/m^3)",
+              file=sys.stderr)
+        return 2
     labels = args.labels.split(",") if args.labels else [Path(f).stem for f in args.eos_files]
     if len(labels) != len(args.eos_files):
         print(f"Error: --labels: {len(labels)} labels for {len(args.eos_files)} files",
               file=sys.stderr)
         return 2
     try:
-        results = [summary(Path(f)) for f in args.eos_files]
+        results = [summary(Path(f), densities) for f in args.eos_files]
     except UserError as exc:
         print(f"Error: {exc}", file=sys.stderr)
         return 2
@@ -118,7 +129,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_figure(results, labels, out)
     report = {"units": {"density": "kg/m^3", "pressure": "Pa", "c": "m/s", "c_tangent": "m/s",
-                        "kept_at_rest": "1"},
+                        "c_solid": "m/s", "kept_at_rest": "1"},
               "cases": {label: {k: v for k, v in res.items() if k != "curve"}
                         for label, res in zip(labels, results)}}
     with atomic_path(out / "compare.json") as tmp:
