@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = (("paper", "calibrated paper (h = L/40)"),
            ("sjobo_converged", "converged calibration (h = L/32, 4-size band)"),
            ("standard", "standard (h = L/24)"),
+           ("rough_contact", "rough grains, not calibrated (h = L/24, k_n = 2·10¹⁴ Pa/m)"),
            ("paper_uncalibrated", "uncalibrated paper (h = L/40, 2026-12-14)"))
 #: results whose c from the RVE's static tangent at rest gets a row of its own (the stairs'
 #: fit can leave a loose branch's c undetermined; the tangent is the independent measure)

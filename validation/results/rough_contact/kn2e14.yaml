@@ -1,0 +1,2 @@
+contact:
+  interface_stiffness: 2.0e14

@@ -1,0 +1,2 @@
+contact:
+  penalty_scale: 0.1
