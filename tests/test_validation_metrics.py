@@ -172,3 +172,28 @@ def test_the_readme_tables_are_the_committed_metrics():
     readme = (root / "README.md").read_text(encoding="utf-8")
     block = readme.split(module.START)[1].split(module.END)[0].strip()
     assert block == module.tables(root).strip()
+
+
+def test_the_rough_contact_tables_are_its_committed_metrics():
+    """validation/results/rough_contact/README.md's two tables are what
+    validation/metrics_table.py makes of the folder's metrics.json files (its commands): a
+    rebuilt result without a rewritten README fails here."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("metrics_table",
+                                                  root / "validation" / "metrics_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    folder = root / "validation" / "results" / "rough_contact"
+    readme = (folder / "README.md").read_text(encoding="utf-8")
+    full = module.table([(folder / "runs" / "smooth_L24", "smooth, L/24"),
+                         (folder, "rough, L/24"),
+                         (folder / "runs" / "smooth_L32", "smooth, L/32")])
+    partial = module.table([(folder / "runs" / "penalty0.4_L24", "penalty 0.4, L/24"),
+                            (folder / "runs" / "penalty0.1_L24", "penalty 0.1, L/24"),
+                            (folder / "runs" / "rough_L32", "rough, L/32")],
+                           c_points={2146.8, 2300.0})
+    assert full in readme
+    assert partial in readme
