@@ -189,11 +189,12 @@ def test_the_rough_contact_tables_are_its_committed_metrics():
     folder = root / "validation" / "results" / "rough_contact"
     readme = (folder / "README.md").read_text(encoding="utf-8")
     full = module.table([(folder / "runs" / "smooth_L24", "smooth, L/24"),
-                         (folder, "rough, L/24"),
+                         (folder, "rough 2e14, L/24"),
+                         (folder / "runs" / "rough_4e14_L24", "rough 4e14, L/24"),
                          (folder / "runs" / "smooth_L32", "smooth, L/32")])
     partial = module.table([(folder / "runs" / "penalty0.4_L24", "penalty 0.4, L/24"),
                             (folder / "runs" / "penalty0.1_L24", "penalty 0.1, L/24"),
-                            (folder / "runs" / "rough_L32", "rough, L/32")],
+                            (folder / "runs" / "rough_L32", "rough 2e14, L/32")],
                            c_points={2146.8, 2300.0})
     assert full in readme
     assert partial in readme

@@ -1,0 +1,2 @@
+contact:
+  interface_stiffness: 4.0e14
