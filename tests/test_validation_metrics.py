@@ -1,11 +1,15 @@
 """SJOBO data and the validation metrics: the arithmetic checked on models with known errors."""
 
+import importlib.util
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from porous_eos.validation.sjobo import ModelEos, compare, load_sjobo, write_report
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_data_as_published():
@@ -157,36 +161,30 @@ def test_the_model_uncertainty_stands_beside_each_error(tmp_path):
     assert (tmp_path / "loading.png").stat().st_size > 0
 
 
+def _validation_script(name: str):
+    """validation/NAME.py as a module (a script folder, not a package)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "validation" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_the_readme_tables_are_the_committed_metrics():
     """README's "How close the model is today" tables are generated from the result folders'
     metrics.json (validation/readme_tables.py --write): a rebuilt result without a rewritten
     README fails here."""
-    import importlib.util
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("readme_tables",
-                                                  root / "validation" / "readme_tables.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    readme = (root / "README.md").read_text(encoding="utf-8")
+    module = _validation_script("readme_tables")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
     block = readme.split(module.START)[1].split(module.END)[0].strip()
-    assert block == module.tables(root).strip()
+    assert block == module.tables(ROOT).strip()
 
 
 def test_the_rough_contact_tables_are_its_committed_metrics():
     """validation/results/rough_contact/README.md's two tables are what
     validation/metrics_table.py makes of the folder's metrics.json files (its commands): a
     rebuilt result without a rewritten README fails here."""
-    import importlib.util
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("metrics_table",
-                                                  root / "validation" / "metrics_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    folder = root / "validation" / "results" / "rough_contact"
+    module = _validation_script("metrics_table")
+    folder = ROOT / "validation" / "results" / "rough_contact"
     readme = (folder / "README.md").read_text(encoding="utf-8")
     full = module.table([(folder / "runs" / "smooth_L24", "smooth, L/24"),
                          (folder, "rough 2e14, L/24"),

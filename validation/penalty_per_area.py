@@ -13,31 +13,29 @@ import argparse
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 # the checkout's porous_eos, also when another version is installed
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from porous_eos.errors import UserError  # noqa: E402
 from porous_eos.fem.contact.setup import face_stiffness, node_areas, node_stiffness  # noqa: E402
-from porous_eos.meshing.topology import boundary_faces  # noqa: E402
+from porous_eos.meshing.export import read_mesh  # noqa: E402
+from porous_eos.table import read_tables  # noqa: E402
 
 
 def per_area(path, penalty_scale):
-    """(elements per box, the per-node 2 k / A in Pa/m) of the mesh in EOS file ``path``."""
-    with h5py.File(path, "r") as f:
-        if "mesh/nodes" not in f:
-            raise SystemExit(f"{path}: holds no mesh (a study's file keeps none); give a "
-                             "build's EOS file")
-        nodes, tets = f["mesh/nodes"][:], f["mesh/tets"][:]
-        n_box = int(f["mesh/quality/elements_per_box"][()])
-        bulk = float(f["material"].attrs["bulk_modulus"])
-    surface, owner = boundary_faces(tets)
-    k_face = face_stiffness(nodes, surface, tets[owner], bulk, penalty_scale)
-    k_node = node_stiffness(surface, k_face, len(nodes))
-    area = node_areas(nodes, surface, len(nodes))
+    """(elements per box, the per-node 2 k / A in Pa/m) of the mesh in EOS file ``path``, its
+    surface and owner tets as GrainContact.from_mesh takes them."""
+    mesh = read_mesh(path)
+    bulk = read_tables(path).bulk_modulus
+    surface = mesh.outward_surface(mesh.nodes)
+    k_face = face_stiffness(mesh.nodes, surface, mesh.tets[mesh.surface_owners()], bulk,
+                            penalty_scale)
+    k_node = node_stiffness(surface, k_face, len(mesh.nodes))
+    area = node_areas(mesh.nodes, surface, len(mesh.nodes))
     on = area > 0
-    return n_box, 2.0 * k_node[on] / area[on]
+    return int(mesh.quality["elements_per_box"]), 2.0 * k_node[on] / area[on]
 
 
 def main(argv=None) -> int:
@@ -49,7 +47,11 @@ def main(argv=None) -> int:
     print("|---|---|---|")
     for path in args.files:
         for scale in (float(s) for s in args.penalty_scale.split(",")):
-            n_box, k = per_area(path, scale)
+            try:
+                n_box, k = per_area(path, scale)
+            except UserError as exc:     # e.g. a study's file, which keeps no mesh
+                print(f"Error: {exc}", file=sys.stderr)
+                return 2
             lo, mid, hi = np.percentile(k, [10, 50, 90])
             print(f"| L/{n_box} ({Path(path).name}) | {scale:g} | {mid:.3g} ({lo:.3g}-{hi:.3g}) |")
     return 0
