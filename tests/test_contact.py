@@ -15,6 +15,7 @@ from porous_eos.fem.contact import (GrainContact, face_stiffness, surface_elemen
                                     time_step_factor)
 from porous_eos.fem.contact import reference as ref
 from porous_eos.fem.contact.closest_point import closest_points
+from porous_eos.fem.contact.setup import interface_node_stiffness
 from porous_eos.meshing.topology import face_owners
 
 # ---------------------------------------------------------------------------------------------
@@ -105,7 +106,10 @@ def make_contact(nodes, tets, tris, node_body, tri_body, K=37.7e9, rho=2650.0, d
     k_face = face_stiffness(nodes, tris, tets[face_owners(tets, tris)], K, 0.1)
     h = surface_element_size(nodes, tris)
     cfg = replace(load_config().contact, **kw)
-    contact = GrainContact(tris, tri_body, node_body, k_face, mass, h, cfg, dt_solid=dt_solid)
+    k_interface = interface_node_stiffness(nodes, tris, len(nodes), cfg.interface_stiffness) \
+        if cfg.interface_stiffness > 0 else None
+    contact = GrainContact(tris, tri_body, node_body, k_face, mass, h, cfg, dt_solid=dt_solid,
+                           k_interface=k_interface)
     return contact, k_face, mass
 
 
@@ -116,7 +120,7 @@ def reference(contact, x, v=None, **kw):
                               s.node_inv_mass,
                               contact.dt_solid, contact.max_omega_dt, contact.reach,
                               contact.friction, contact.friction_velocity,
-                              contact.stick_ratio, **kw)
+                              contact.stick_ratio, k_layer=s.k_layer, closure=s.closure, **kw)
 
 
 def numba_forces(contact, x, v=None, dt=0.0):
@@ -276,11 +280,19 @@ def test_no_contact_when_apart_and_no_self_contact():
 # Random configurations: numba == NumPy reference; Newton's third law; moments; symmetry
 # ---------------------------------------------------------------------------------------------
 
+#: rough layers for the random clusters (h = 1e-4 m, overlaps of a fraction of h; the penalty
+#: there is about 2e14 Pa/m): a linear one, and one that closes by at most h / 20, so that the
+#: clusters' gaps reach from its soft start to nearly closed
+LAYERS = {"smooth": {}, "linear_layer": dict(interface_stiffness=1e14),
+          "closing_layer": dict(interface_stiffness=1e14, interface_closure=5e-6)}
+
+
+@pytest.mark.parametrize("layer", LAYERS)
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_numba_equals_reference_on_random_clusters(seed):
+def test_numba_equals_reference_on_random_clusters(seed, layer):
     mesh = random_cluster(seed)
     nodes = mesh[0]
-    contact, _, _ = make_contact(*mesh, dt_solid=2e-9)
+    contact, _, _ = make_contact(*mesh, dt_solid=2e-9, **LAYERS[layer])
     f, e = numba_forces(contact, nodes)
     r = reference(contact, nodes)
     assert len(r["contacts"]) > 20                              # a configuration with contacts
@@ -370,9 +382,10 @@ def test_rebuild_rule_misses_no_contact():
 # Energy consistent with force
 # ---------------------------------------------------------------------------------------------
 
-def test_force_is_minus_energy_gradient():
+@pytest.mark.parametrize("layer", ["smooth", "closing_layer"])
+def test_force_is_minus_energy_gradient(layer):
     nodes, tets, tris, node_body, tri_body = random_cluster(2)
-    contact, _, _ = make_contact(nodes, tets, tris, node_body, tri_body)
+    contact, _, _ = make_contact(nodes, tets, tris, node_body, tri_body, **LAYERS[layer])
     f, _ = numba_forces(contact, nodes)
     rng = np.random.default_rng(4)
     active_nodes = sorted({c[0] for c in contact.contacts()} |

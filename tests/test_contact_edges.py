@@ -14,7 +14,7 @@ import scipy.sparse as sp
 from porous_eos.fem.contact import reference as ref
 from porous_eos.fem.contact.edges import surface_edges
 from porous_eos.fem.contact.stiffness import edge_spring_stiffness
-from test_contact import _tet_body, assemble, make_contact, numba_forces, random_cluster
+from test_contact import LAYERS, _tet_body, assemble, make_contact, numba_forces, random_cluster
 
 H = 1e-4
 
@@ -31,10 +31,10 @@ def crossed_ridges(depth, angle=0.0):
     return assemble([_tet_body(a), _tet_body(b)])
 
 
-def edge_contact(mesh, on=True, reach=0.1):
+def edge_contact(mesh, on=True, reach=0.1, **layer):
     nodes, tets, tris, node_body, tri_body = mesh
     contact, _, _ = make_contact(nodes, tets, tris, node_body, tri_body, edge_to_edge=on,
-                                 edge_penetration_limit=reach)
+                                 edge_penetration_limit=reach, **layer)
     return contact
 
 
@@ -100,40 +100,49 @@ def test_edge_force_is_minus_energy_gradient():
             assert -grad == pytest.approx(f[node, d], rel=1e-5, abs=1e-9 * np.abs(f).max())
 
 
+@pytest.mark.parametrize("layer", ["smooth", "closing_layer"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_numba_edges_equal_the_reference_on_random_clusters(seed):
+def test_numba_edges_equal_the_reference_on_random_clusters(seed, layer):
     mesh = random_cluster(seed, jitter=0.15)
     nodes = mesh[0]
-    contact = edge_contact(mesh, reach=0.5)
+    contact = edge_contact(mesh, reach=0.5, **LAYERS[layer])
     f, energy = numba_forces(contact, nodes)
     s = contact.surface
     node_part = ref.contact_forces(nodes, np.zeros_like(nodes), s.tris, s.tri_body, s.snodes,
                                    s.snode_body, s.k_node, s.node_inv_mass, None,
-                                   contact.max_omega_dt, contact.reach)
+                                   contact.max_omega_dt, contact.reach, k_layer=s.k_layer,
+                                   closure=s.closure)
     edge_force, edge_energy, crossed = ref.edge_contact_forces(
         nodes, s.tris, s.tri_body, s.k_node, s.node_inv_mass, None, contact.max_omega_dt,
-        contact.edge_reach)
+        contact.edge_reach, k_layer=s.k_layer, closure=s.closure)
     assert crossed > 0 and contact.edge_records == crossed
     scale = np.abs(f).max()
     np.testing.assert_allclose(f, node_part["force"] + edge_force, rtol=1e-9, atol=1e-12 * scale)
     assert energy == pytest.approx(node_part["energy"] + edge_energy, rel=1e-9)
 
 
-def test_tangent_edge_springs_match_the_forces_change():
-    mesh = crossed_ridges(0.02 * H, 0.3)
+@pytest.mark.parametrize("layer", ["smooth", "closing_layer"])
+def test_tangent_edge_springs_match_the_forces_change(layer):
+    """Two ridges crossed 0.02 H deep, B moved along their common normal (z) by +-1e-6 H: the
+    closest points stay, and the pair's force changes by its spring's k du (central
+    differences). With a closing rough layer k is the law's tangent, above its secant F/g."""
+    depth = 0.02 * H
+    mesh = crossed_ridges(depth, 0.3)
     x = mesh[0]
-    contact = edge_contact(mesh)
+    contact = edge_contact(mesh, **LAYERS[layer])
     nodes, coef, k = contact.edge_springs(x)
     assert len(k) == 1
     n = 3 * len(x)
     rows, cols, values = edge_spring_stiffness(x, nodes, coef, k)
     stiffness = sp.coo_matrix((values, (rows, cols)), shape=(n, n)).tocsr()
-    # B lifted along the common normal (z): the closest points stay, the force grows by k du
     u = np.zeros_like(x)
-    u[4:, 2] = 1e-4 * H
+    u[4:, 2] = 1e-6 * H
     f0, _ = numba_forces(contact, x)
+    secant = np.linalg.norm(contact.edge_pairs.f[contact.edge_pairs.active == 1][0]) / depth
+    assert k[0] > 1.05 * secant if layer != "smooth" else k[0] == pytest.approx(secant)
     f1, _ = numba_forces(contact, x + u)
-    np.testing.assert_allclose(-(stiffness @ u.ravel()), (f1 - f0).ravel(), rtol=1e-8,
+    f2, _ = numba_forces(contact, x - u)
+    np.testing.assert_allclose(-(stiffness @ u.ravel()), (f1 - f2).ravel() / 2, rtol=1e-7,
                                atol=1e-10 * np.abs(f0).max())
 
 

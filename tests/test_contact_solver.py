@@ -419,48 +419,86 @@ def test_a_checkpoint_keeps_the_stick_springs_bit_for_bit():
             np.testing.assert_array_equal(value, resumed.state.to_arrays()[name], err_msg=name)
 
 
-def test_a_rough_layer_adds_its_compliance_one_over_k_n_a_in_series():
-    """Block B (0.5 x 0.5 mm) pressed 2 nm into block A between the fixed frictionless z walls
-    and relaxed: the wall force N. With a rough layer of k_n per unit area
-    (contact.interface_stiffness) the same squeeze gives a smaller N, and the compliance
-    squeeze / N grows by the layer's 1 / (k_n A), A = B's face (Hooke's law for springs in
-    series). The two passes' springs together carry exactly that area here: B's bottom nodes
-    all lie on A's face, and the 5 x 5 of A's top nodes under B, each a cell's tributary area
-    on the regular triangulation, tile B's face. k_n is chosen so that the layer is about 20
-    times the blocks' and the penalty's compliance, which the difference takes out."""
-    from porous_eos.fem.contact.setup import interface_node_stiffness
+#: the pressed blocks' squeeze (m), B's side and height (m), and the rough layers' k_n (Pa/m)
+PRESS_OVERLAP, PRESS_SIDE, PRESS_HEIGHT, PRESS_K_N = 2e-9, 0.5e-3, 0.25e-3, 1e13
+
+
+def _pressed_blocks():
+    """Block B (0.5 x 0.5 mm) on block A, PRESS_OVERLAP into it. B's bottom nodes all lie on A's
+    face, and the 5 x 5 of A's top nodes under B, each a cell's tributary area on the regular
+    triangulation, tile B's face: the two passes' springs together carry exactly B's face."""
     from porous_eos.meshing.box import box_tet_mesh
 
-    overlap, side, height = 2e-9, 0.5e-3, 0.25e-3
     a = box_tet_mesh((10, 10, 2), (1e-3, 1e-3, 0.5e-3))
-    b = box_tet_mesh((2, 2, 8), (side, side, height))
+    b = box_tet_mesh((2, 2, 8), (PRESS_SIDE, PRESS_SIDE, PRESS_HEIGHT))
     # B's cells graded to H/64 at its bottom: a node's tributary area counts its side faces
     # too, and these then add < 1 % to the bottom's
-    b.nodes[:, 2] = height * (b.nodes[:, 2] / height) ** 2
-    xb = b.nodes + [0.23e-3, 0.26e-3, 0.5e-3 - overlap]    # off A's grid: 5 x 5 of its nodes under B
-    mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
+    b.nodes[:, 2] = PRESS_HEIGHT * (b.nodes[:, 2] / PRESS_HEIGHT) ** 2
+    # off A's grid: 5 x 5 of its nodes under B
+    xb = b.nodes + [0.23e-3, 0.26e-3, 0.5e-3 - PRESS_OVERLAP]
+    return two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
+
+
+def _pressed_blocks_compliance(mesh, **overrides):
+    """The pressed blocks (:func:`_pressed_blocks`) between the fixed frictionless z walls,
+    relaxed: squeeze / N, N the wall force, with the contact config's ``overrides``."""
+    overlap, height = PRESS_OVERLAP, PRESS_HEIGHT
     walls = dict(wall_lo=[-1.0, -1.0, 0.0], wall_hi=[1.0, 1.0, 0.5e-3 + height - overlap])
     fixed = wl.WallProgramme.triaxial(0.0, active=(False,) * 4 + (True, True))
     fem = replace(load_config().fem, output_steps=20)
     mass = QUARTZ.density * mesh.nodal_volume
-    k_n = 1e13                                           # Pa/m
+    contact = make_contact(mesh, **overrides)
+    recorder = Recorder(contact, mesh.node_body)
+    settle = FemSolver(mesh, QUARTZ, fixed, fem, force_terms=[recorder, MassDamping(mass, 2e7)],
+                       **walls)
+    settle.run(StopWhen(end_time=12e-6))
+    rows = np.array(recorder.rows)
+    normal = abs(rows[rows[:, 0] > 11e-6, 1].mean())
+    return overlap / normal
+
+
+def test_a_rough_layer_adds_its_compliance_one_over_k_n_a_in_series():
+    """The pressed blocks (:func:`_pressed_blocks`): with a rough layer of k_n per unit area
+    (contact.interface_stiffness) the same squeeze gives a smaller wall force N, and the
+    compliance squeeze / N grows by the layer's 1 / (k_n A), A = B's face (Hooke's law for
+    springs in series). k_n is chosen so that the layer is about 20 times the blocks' and the
+    penalty's compliance, which the difference takes out."""
+    from porous_eos.fem.contact.setup import interface_node_stiffness
+
+    side, height, k_n = PRESS_SIDE, PRESS_HEIGHT, PRESS_K_N
+    mesh = _pressed_blocks()
     surface = mesh.outward_surface(mesh.nodes)
     share = interface_node_stiffness(mesh.nodes, surface, len(mesh.nodes), k_n)
     b_area = 2 * side * side + 4 * side * height           # B's whole surface
     assert share[mesh.node_body == 1].sum() == pytest.approx(0.5 * k_n * b_area, rel=1e-12)
 
-    def compliance(**overrides):
-        contact = make_contact(mesh, **overrides)
-        recorder = Recorder(contact, mesh.node_body)
-        settle = FemSolver(mesh, QUARTZ, fixed, fem, force_terms=[recorder,
-                                                                  MassDamping(mass, 2e7)],
-                           **walls)
-        settle.run(StopWhen(end_time=12e-6))
-        rows = np.array(recorder.rows)
-        normal = abs(rows[rows[:, 0] > 11e-6, 1].mean())
-        return overlap / normal
-
-    smooth, rough = compliance(), compliance(interface_stiffness=k_n)
+    smooth = _pressed_blocks_compliance(mesh)
+    rough = _pressed_blocks_compliance(mesh, interface_stiffness=k_n)
     layer = 1.0 / (k_n * side * side)
     assert 10 * smooth < layer                           # the layer dominates, as designed
     assert rough - smooth == pytest.approx(layer, rel=0.02)
+
+
+def test_a_closing_rough_layer_follows_the_hyperbola():
+    """The pressed blocks with a layer that closes by at most u_max = 3 nm
+    (contact.interface_closure), the hyperbolic law t = k_n u / (1 - u/u_max): the squeeze is
+    N C + u(N / A), C the smooth blocks' and penalty's compliance (measured), u(t) =
+    t u_max / (k_n u_max + t) the layer's closure under the traction t. The wall force N
+    solving that is the measured one, to 2 %; it is 2.3 times the linear layer's, whose 2 nm
+    squeeze the closing layer could not take alone."""
+    from scipy.optimize import brentq
+
+    closure, area = 3e-9, PRESS_SIDE ** 2
+    mesh = _pressed_blocks()
+    smooth = _pressed_blocks_compliance(mesh)
+    linear = PRESS_OVERLAP / _pressed_blocks_compliance(mesh, interface_stiffness=PRESS_K_N)
+    closing = PRESS_OVERLAP / _pressed_blocks_compliance(mesh, interface_stiffness=PRESS_K_N,
+                                                         interface_closure=closure)
+
+    def squeeze(force):
+        traction = force / area
+        return force * smooth + traction * closure / (PRESS_K_N * closure + traction)
+
+    expected = brentq(lambda force: squeeze(force) - PRESS_OVERLAP, 0.0, PRESS_OVERLAP / smooth)
+    assert closing == pytest.approx(expected, rel=0.02)
+    assert closing > 2.0 * linear

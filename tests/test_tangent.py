@@ -64,32 +64,43 @@ def test_a_floating_body_moves_no_reaction():
     np.testing.assert_allclose(with_rattler, alone, rtol=1e-6)
 
 
+#: a rough layer that closes by at most 1 nm, nearly closed by the 2 nm squeeze below
+CLOSING_LAYER = dict(interface_stiffness=5e13, interface_closure=1e-9)
+
+
+@pytest.mark.parametrize("layer", [{}, CLOSING_LAYER], ids=["smooth", "closing_layer"])
 @pytest.mark.parametrize("friction", [0.0, 0.5])
-def test_the_springs_are_the_derivative_of_the_contact_forces(friction):
+def test_the_springs_are_the_derivative_of_the_contact_forces(friction, layer):
     """Block B pressed 2 nm into block A, its nodes off A's grid (each node lies behind a face of
     the other block, none on an edge or at a vertex, where a random move would change the
     nearest feature): the springs' stiffness times a small random move is the change of the
     contact forces (central differences), to the turning of the normals, a relative
     gap / h ~ 1e-5. With friction's spring law the move is one step's (v = move / dt from a
-    state at rest): the stick springs resist its tangential part, far below the Coulomb cap."""
+    state at rest): the stick springs resist its tangential part, far below the Coulomb cap.
+    With a closing rough layer the force is nonlinear in the gap: across the contact it
+    stiffens by its tangent dF/dg, well above its secant F/g there."""
     a = box_tet_mesh((4, 4, 2), (1e-3, 1e-3, 0.5e-3))
     b = box_tet_mesh((2, 2, 1), (0.5e-3, 0.5e-3, 0.25e-3))
     xb = b.nodes + [0.28e-3, 0.31e-3, 0.5e-3 - 2e-9]
     mesh = two_body_mesh(a.nodes, a.tets, xb, b.tets.copy(), 1e-3)
-    contact = make_contact(mesh, friction=friction)
+    contact = make_contact(mesh, friction=friction, **layer)
     x = mesh.nodes.copy()
     v = np.zeros_like(x)
-    nodes, weights, k, k_tangential = contact.springs(x, v)
+    nodes, weights, k, k_tangential, k_normal = contact.springs(x, v)
     assert len(k) > 0
-    np.testing.assert_array_equal(k_tangential, k if friction else 0.0)
+    np.testing.assert_array_equal(k_tangential, k_normal if friction else 0.0)
+    if layer:
+        assert np.all(k_normal > 1.3 * k)
+    else:
+        np.testing.assert_array_equal(k_normal, k)
     n = 3 * len(x)
-    rows, cols, values = spring_stiffness(x, nodes, weights, k, k_tangential)
+    rows, cols, values = spring_stiffness(x, nodes, weights, k, k_tangential, k_normal)
     stiffness = sp.coo_matrix((values, (rows, cols)), shape=(n, n)).tocsr()
     move = np.random.default_rng(0).standard_normal(x.shape) * 1e-13
     dt = 1e-9
 
     def forces(at):
-        term = make_contact(mesh, friction=friction)
+        term = make_contact(mesh, friction=friction, **layer)
         term.add_forces(x, v, np.zeros_like(x), dt)           # at rest: no stick force yet
         f = np.zeros_like(at)
         term.add_forces(at, (at - x) / dt, f, dt)
@@ -103,10 +114,14 @@ def test_the_springs_are_the_derivative_of_the_contact_forces(friction):
         without = -(sp.coo_matrix((frictionless[2], frictionless[:2]), shape=(n, n)).tocsr()
                     @ move.ravel())
         assert np.linalg.norm(change - without) > 0.3 * np.linalg.norm(predicted)
+    if layer:      # the secant alone misses the stiffening, by 100x the tolerance above
+        secant = spring_stiffness(x, nodes, weights, k, k_tangential)
+        missed = -(sp.coo_matrix((secant[2], secant[:2]), shape=(n, n)).tocsr() @ move.ravel())
+        assert np.linalg.norm(change - missed) > 0.1 * np.linalg.norm(predicted)
     # the term itself is left as it was: its next forces are those of a fresh term
     f_after = np.zeros_like(x)
     contact.add_forces(x, v, f_after)
     f_fresh = np.zeros_like(x)
-    make_contact(mesh, friction=friction).add_forces(x, v, f_fresh)
+    make_contact(mesh, friction=friction, **layer).add_forces(x, v, f_fresh)
     np.testing.assert_array_equal(f_after, f_fresh)
 

@@ -151,6 +151,12 @@ class ContactConfig:
         "with the penalty (an interface traction t closes the layer by t / this; the stick "
         "spring follows the node's softened k); 0 = smooth grains, the penalty alone",
         "Pa/m", min=0.0)
+    interface_closure: float = spec(
+        "rough grains: the asperity layer's largest closure u_max, the hyperbolic law "
+        "t = interface_stiffness u / (1 - u/u_max) (Goodman; Bandis et al.): the layer "
+        "stiffens with the traction and closes by at most u_max, so that beyond pore closure "
+        "the grains meet as solids; 0 = a linear layer, which never closes "
+        "(porous_eos/fem/contact/law.py)", "m", min=0.0)
     max_omega_dt: float = spec(
         "stiffness cap: the assembled contact keeps omega * dt_solid <= this (each spring "
         "sqrt(k (1/m_node + 1/m_lightest_node_of_other_body)) * dt_solid <= this/sqrt(2), "
@@ -419,6 +425,7 @@ def build_config(data: dict) -> Config:
     """A validated :class:`Config` from a nested dict of every key."""
     config = build(Config, data, "")
     _check_time_step(config)
+    _check_interface(config)
     return config
 
 
@@ -438,6 +445,15 @@ def _check_time_step(config: Config):
             f"fem.time_step_safety: {config.fem.time_step_safety:g} must be <= {largest:.3f} "
             f"with contact.max_omega_dt {config.contact.max_omega_dt:g} "
             f"(1/sqrt(1 + max_omega_dt^2/4)); lower one of them")
+
+
+def _check_interface(config: Config):
+    """A closure belongs to a layer: u_max without interface_stiffness would be ignored."""
+    contact = config.contact
+    if contact.interface_closure > 0 and contact.interface_stiffness == 0:
+        raise ConfigError(
+            f"contact.interface_closure: {contact.interface_closure:g} m needs a rough layer, "
+            f"contact.interface_stiffness > 0 Pa/m (it is 0); set it or the closure to 0")
 
 
 def describe(cls=Config, path: str = "") -> list[tuple[str, str, str]]:

@@ -111,8 +111,8 @@ def wall_tangent(solver, strains=None) -> WallTangent:
     springs = 0
     for term in solver.force_terms:
         if hasattr(term, "springs"):
-            nodes, weights, k, k_tangential = term.springs(x, s.v)
-            add(*spring_stiffness(x, nodes, weights, k, k_tangential))
+            nodes, weights, k, k_tangential, k_normal = term.springs(x, s.v)
+            add(*spring_stiffness(x, nodes, weights, k, k_tangential, k_normal))
             springs += len(k)
         crossed = term.edge_springs(x) if hasattr(term, "edge_springs") else None
         if crossed is not None:

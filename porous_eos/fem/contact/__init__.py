@@ -20,8 +20,8 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   behind, the largest (q - p) . n/|n|, then the lower triangle index.
 * **Force.** With g = |q - p| (m) the force on p is k (q - p): along the face normal when q is
   inside the face, along q - p on an edge or vertex. The face's nodes get -w_i k (q - p) with
-  the barycentric weights w of q, so forces sum to zero and moments balance. Energy 1/2 k g^2,
-  with -dE/dp equal to the force.
+  the barycentric weights w of q, so forces sum to zero and moments balance. Energy 1/2 k g^2
+  (a closing rough layer's: below), with -dE/dp equal to the force.
 * **Stiffness.** LS-DYNA's rule for a segment of a solid element, k = SLSFAC K A^2 / V (N/m),
   SLSFAC = ``contact.penalty_scale`` (4.0 by default, presets/defaults/contact.yaml), K the bulk
   modulus (Pa), A the face area, V the volume of the tet owning the face; carried by the nodes:
@@ -35,11 +35,16 @@ penalty energy (J), the friction dissipation (J) and the contact statistics on t
   s <= :func:`time_step_factor` (beta) = 1/sqrt(1 + beta^2/4): 0.819 for beta = 1.4 (the
   config refuses a larger ``fem.time_step_safety``).
 * **Rough grains** (optional, ``contact.interface_stiffness`` = k_n, Pa/m): a grain's asperity
-  layer as a linear spring of k_n per unit area of contact, in series with each node's penalty:
-  k = k_pen k_r / (k_pen + k_r), k_r = k_n A_node / 2 (A_node the tributary area; half because
-  both sides' nodes press, each through its own spring). Unlike the penalty's own gap it is a
-  property of the surface, the same at every h. The cap, the edge pass and the stick spring
-  act on the softened k.
+  layer as a spring of k_n per unit area of contact, in series with each node's penalty:
+  k_r = k_n A_node / 2 (A_node the tributary area; half because both sides' nodes press, each
+  through its own spring). Unlike the penalty's own gap it is a property of the surface, the
+  same at every h. Linear (k = k_pen k_r / (k_pen + k_r)), or with ``contact.interface_closure``
+  = u_max (m) hyperbolic, t = k_n u / (1 - u/u_max) (Goodman 1976; Bandis, Lumsden & Barton
+  1983): it stiffens with the traction and closes by at most u_max, so that beyond pore
+  closure the grains meet as solids. The force law, its energy and tangent: :mod:`.law`. The
+  force is then F(g) along q - p (k above is its secant F/g), the Coulomb cap mu F, the stick
+  spring's k_t = ``friction_stiffness`` dF/dg, and the cap below bounds the penalty, which the
+  tangent never exceeds (for a linear layer the series value). The edge pass uses the same law.
 * **Edge to edge** (optional, ``contact.edge_to_edge``): two faceted surfaces can interleave
   with every node of each outside the other (a ridge of one passing under a ridge of the
   other between their nodes), which node-to-surface cannot see. The edge pass finds surface

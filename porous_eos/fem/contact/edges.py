@@ -21,17 +21,19 @@ grains overlap by percents of the box while no node lies deeper than the penalty
   END_RATIO + 1 and as their depth below the other edge's face planes over |d| goes from
   PLANE_RATIO to 2 PLANE_RATIO: a pair switches on and off without a jump in its force (a
   hard switch kicks the nodes of a crossing found already deep).
-* **Force.** A spring of zero length between p_A and p_B: w k d on p_A, -w k d on p_B, shared
-  by each edge's two nodes with the segment parameters (1 - s, s) and (1 - t, t). p_A and p_B
-  are the closest points, so where w = 1 it is -dE/dx of E = 1/2 k |d|^2; the pair's forces
-  are collinear and opposite (no net force or moment). It vanishes as the edges touch, so it
-  is continuous where a crossing starts. In the ramps the work of -1/2 k |d|^2 grad w is left
+* **Force.** A spring of zero length between p_A and p_B: w F d/|d| on p_A, its opposite on
+  p_B (F = k |d| for a linear spring; law.py), shared by each edge's two nodes with the
+  segment parameters (1 - s, s) and (1 - t, t). p_A and p_B are the closest points, so where
+  w = 1 it is -dE/dx of the spring's energy E(|d|); the pair's forces are collinear and
+  opposite (no net force or moment). It vanishes as the edges touch, so it is continuous
+  where a crossing starts. In the ramps the work of -E grad w is left
   out (of order |d| / h of the spring's own); the solver measures the work the forces do, so
   the energy balance shows it.
-* **Stiffness.** k = the smaller of the two edges' stiffness, an edge's being the smaller node
-  stiffness of its two ends (the node-to-surface rule, contact/__init__.py), capped as a node's
-  spring is: omega dt_solid <= beta / sqrt(2) with omega^2 = k (1/m_A + 1/m_B), m the lighter
-  end of each edge.
+* **Stiffness.** The spring of the softer of the two edges, an edge's being that of its softer
+  end node (the node-to-surface rule, contact/__init__.py; softer at no load, a rough layer
+  included): its penalty and layer, with the node springs' force law (law.py) and cap:
+  omega dt_solid <= beta / sqrt(2) with omega^2 = dF/d|d| (1/m_A + 1/m_B), m the lighter end
+  of each edge.
 * **Lists.** Pairs within reach + margin (exact segment distance) of one build, kept while no
   surface node has moved margin/2 since: a segment distance changes by at most the two
   segments' largest moves, so no pair within reach is missed. The builds are the node-to-surface
@@ -50,6 +52,7 @@ from numba import njit, prange
 from scipy.spatial import cKDTree
 
 from .closest_point import face_normal
+from .law import initial_stiffness, spring_force
 
 #: 1 - cos^2 of the angle below which two edges count as parallel (left to node-to-surface)
 PARALLEL_SINE2 = 1e-6
@@ -65,24 +68,29 @@ class SurfaceEdges(NamedTuple):
     nodes: np.ndarray       # (n_edges, 2) int64, node indices (the lower first)
     faces: np.ndarray       # (n_edges, 2) int64, the two triangles sharing the edge
     body: np.ndarray        # (n_edges,) int64
-    k: np.ndarray           # (n_edges,) N/m, the smaller node stiffness of its ends
+    k: np.ndarray           # (n_edges,) N/m, the penalty of its softer end
+    k_layer: np.ndarray     # (n_edges,) N/m, that end's rough layer (0: none)
     inv_mass: np.ndarray    # (n_edges,) 1/kg, of its lighter end
 
 
 class EdgePairs(NamedTuple):
     """The candidate edge pairs of one build and their evaluation (one row per pair)."""
     pairs: np.ndarray       # (n_pairs, 2) int64, edge indices (A, B), different bodies
-    k: np.ndarray           # (n_pairs,) N/m
+    k: np.ndarray           # (n_pairs,) N/m, the penalty of the softer edge
+    k_layer: np.ndarray     # (n_pairs,) N/m, its rough layer (0: none)
+    cap: np.ndarray         # (n_pairs,) N/m, the stable step's bound on the tangent (inf: none)
     active: np.ndarray      # (n_pairs,) uint8, 1 = crossed now
     st: np.ndarray          # (n_pairs, 2) the segment parameters (s, t) of p_A, p_B
     f: np.ndarray           # (n_pairs, 3) N, force on p_A (p_B gets its opposite)
-    energy: np.ndarray      # (n_pairs,) J, 1/2 w k |d|^2
+    energy: np.ndarray      # (n_pairs,) J, w E(|d|)
+    k_tangent: np.ndarray   # (n_pairs,) N/m, w dF/d|d|
     clear_until: np.ndarray  # (n_pairs,) m, travel up to which the pair stays out of reach
 
 
-def surface_edges(tris, tri_body, k_node, node_inv_mass) -> SurfaceEdges:
+def surface_edges(tris, tri_body, k_node, node_inv_mass, k_layer=None) -> SurfaceEdges:
     """The edges of surface triangles ``tris`` (each body's surface closed: every edge shared
-    by exactly two triangles), with the node stiffness (N/m) and inverse masses (1/kg)."""
+    by exactly two triangles), with the nodes' penalty stiffness (N/m), inverse masses (1/kg)
+    and rough layers (N/m; None: smooth)."""
     tris = np.asarray(tris, dtype=np.int64)
     ends = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
     face = np.tile(np.arange(len(tris), dtype=np.int64), 3)
@@ -95,11 +103,14 @@ def surface_edges(tris, tri_body, k_node, node_inv_mass) -> SurfaceEdges:
                          "exactly two triangles)")
     nodes = np.ascontiguousarray(ends[first])
     k_node, node_inv_mass = np.asarray(k_node), np.asarray(node_inv_mass)
+    k_layer = np.zeros(len(k_node)) if k_layer is None else np.asarray(k_layer, np.float64)
+    soft = initial_stiffness(k_node, k_layer)
+    softer = np.where(soft[nodes[:, 1]] < soft[nodes[:, 0]], nodes[:, 1], nodes[:, 0])
     return SurfaceEdges(nodes=nodes,
                         faces=np.ascontiguousarray(np.column_stack([face[first],
                                                                     face[first + 1]])),
                         body=np.asarray(tri_body, dtype=np.int64)[face[first]],
-                        k=np.minimum(k_node[nodes[:, 0]], k_node[nodes[:, 1]]),
+                        k=k_node[softer], k_layer=k_layer[softer],
                         inv_mass=np.maximum(node_inv_mass[nodes[:, 0]],
                                             node_inv_mass[nodes[:, 1]]))
 
@@ -151,7 +162,7 @@ def _pair_distance2(x, ends, pairs, out):
 
 def build_edge_pairs(x, edges: SurfaceEdges, inflate, cap_coeff) -> EdgePairs:
     """The pairs of edges of different bodies within ``inflate`` (m) of each other at x, with
-    their springs' stiffness (cap_coeff = beta^2 / (2 dt_solid^2); 0 = no cap)."""
+    their springs (cap_coeff = beta^2 / (2 dt_solid^2); 0 = no cap)."""
     ends = edges.nodes
     start, step = x[ends[:, 0]], x[ends[:, 1]] - x[ends[:, 0]]
     length = np.linalg.norm(step, axis=1)
@@ -174,13 +185,16 @@ def build_edge_pairs(x, edges: SurfaceEdges, inflate, cap_coeff) -> EdgePairs:
     d2 = np.empty(len(near))
     _pair_distance2(x, ends, near, d2)
     pairs = np.ascontiguousarray(near[d2 <= inflate * inflate])
-    k = np.minimum(edges.k[pairs[:, 0]], edges.k[pairs[:, 1]])
-    if cap_coeff > 0.0:
-        k = np.minimum(k, cap_coeff / (edges.inv_mass[pairs[:, 0]]
-                                       + edges.inv_mass[pairs[:, 1]]))
+    soft = initial_stiffness(edges.k, edges.k_layer)
+    softer = np.where(soft[pairs[:, 1]] < soft[pairs[:, 0]], pairs[:, 1], pairs[:, 0])
     n = len(pairs)
-    return EdgePairs(pairs=pairs, k=np.ascontiguousarray(k), active=np.zeros(n, np.uint8),
-                     st=np.zeros((n, 2)), f=np.zeros((n, 3)), energy=np.zeros(n),
+    cap = cap_coeff / (edges.inv_mass[pairs[:, 0]] + edges.inv_mass[pairs[:, 1]]) \
+        if cap_coeff > 0.0 else np.full(n, np.inf)
+    return EdgePairs(pairs=pairs, k=np.ascontiguousarray(edges.k[softer]),
+                     k_layer=np.ascontiguousarray(edges.k_layer[softer]),
+                     cap=np.ascontiguousarray(cap, dtype=np.float64),
+                     active=np.zeros(n, np.uint8), st=np.zeros((n, 2)), f=np.zeros((n, 3)),
+                     energy=np.zeros(n), k_tangent=np.zeros(n),
                      clear_until=np.full(n, -np.inf))
 
 
@@ -200,10 +214,11 @@ def _height(x, tris, t, px, py, pz):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def evaluate_edge_pairs(x, tris, ends, faces, pairs, k, reach2, active, st, f, energy,
-                        travel, clear_until):
+def evaluate_edge_pairs(x, tris, ends, faces, pairs, k, k_layer, closure, cap, reach2, active,
+                        st, f, energy, k_tangent, travel, clear_until):
     """Each pair's state at positions x (module docstring), written into its own row of
-    active, st and f: race-free in parallel. A pair found farther than reach (segment
+    active, st, f, energy and k_tangent: race-free in parallel. k, k_layer, cap: each pair's
+    penalty, layer and cap, closure the layers' largest closure (law.py). A pair found farther than reach (segment
     distance g) cannot come within it before the surface has travelled (g - reach) / 2
     (``travel``: the summed largest surface-node move since the build, m): it is skipped
     until then (``clear_until``, m; -inf evaluates it)."""
@@ -251,9 +266,11 @@ def evaluate_edge_pairs(x, tris, ends, faces, pairs, k, reach2, active, st, f, e
             continue
         active[r] = 1
         st[r, 0], st[r, 1] = s, t
-        kw = k[r] * weight
+        _, spring_energy, secant, tangent = spring_force(g, k[r], k_layer[r], closure, cap[r])
+        kw = secant * weight
         f[r, 0], f[r, 1], f[r, 2] = kw * dx, kw * dy, kw * dz
-        energy[r] = 0.5 * kw * g2
+        energy[r] = weight * spring_energy
+        k_tangent[r] = weight * tangent
 
 
 @njit(cache=True, error_model="numpy")
@@ -286,7 +303,5 @@ def edge_springs(edges: SurfaceEdges, state: EdgePairs):
     nodes = np.column_stack([edges.nodes[pairs[:, 0]], edges.nodes[pairs[:, 1]]])
     s, t = state.st[on, 0], state.st[on, 1]
     coef = np.column_stack([-(1.0 - s), -s, 1.0 - t, t])
-    # the weighted stiffness w k = |f|^2 / (2 E), E = 1/2 w k |d|^2
-    return nodes.astype(np.int64), coef, \
-        np.sum(state.f[on] ** 2, axis=1) / (2.0 * state.energy[on])
+    return nodes.astype(np.int64), coef, state.k_tangent[on].copy()
 

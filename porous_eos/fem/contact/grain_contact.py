@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import dataclass
 
 import numba
@@ -37,12 +36,14 @@ class GrainContact:
     kg (lumped), element_size h (m) scaling reach and margin, config the ``contact`` config
     section (:class:`porous_eos.config.ContactConfig`, the one source of the defaults),
     dt_solid the solid's stable time step (s; None = no stiffness cap), k_interface (n_nodes,)
-    N/m the nodes' springs of a rough surface layer in series with the penalty (None: smooth).
+    N/m the nodes' springs of a rough surface layer in series with the penalty (None: smooth;
+    its largest closure is ``config.interface_closure``, law.py).
     """
 
     def __init__(self, tris, tri_body, node_body, k_face, node_mass, element_size, config, *,
                  dt_solid=None, k_interface=None):
-        self.surface = surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface)
+        self.surface = surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface,
+                                      config.interface_closure)
         self.k_face = np.ascontiguousarray(k_face, dtype=np.float64)
         self.element_size = float(element_size)
         self.reach = config.penetration_limit * self.element_size
@@ -57,7 +58,8 @@ class GrainContact:
         self._stick_restored = None       # a checkpoint's stick forces, for the next build
         #: the edge-to-edge pass (contact/edges.py), None when off
         self.edges = surface_edges(tris, tri_body, self.surface.k_node,
-                                   self.surface.node_inv_mass) if config.edge_to_edge else None
+                                   self.surface.node_inv_mass, self.surface.k_layer) \
+            if config.edge_to_edge else None
         self.edge_reach = config.edge_penetration_limit * self.element_size
         self.edge_records = 0
         self.set_solid_time_step(dt_solid)
@@ -196,8 +198,9 @@ class GrainContact:
         if not self.coherence_skip:
             pairs.clear_until.fill(-np.inf)
         evaluate_edge_pairs(x, self.surface.tris, e.nodes, e.faces, pairs.pairs, pairs.k,
+                            pairs.k_layer, self.surface.closure, pairs.cap,
                             self.edge_reach ** 2, pairs.active, pairs.st, pairs.f,
-                            pairs.energy, travel, pairs.clear_until)
+                            pairs.energy, pairs.k_tangent, travel, pairs.clear_until)
 
     def _edge_forces(self, x, force, pairs) -> float:
         """Evaluate the edge pairs at x and add their forces into ``force``; their energy (J)."""
@@ -221,8 +224,9 @@ class GrainContact:
     def springs(self, x, v):
         """The springs active at positions x, velocities v, found as :meth:`add_forces` finds
         them but into fresh records, so that the term and its checkpointed state are left as
-        they were: (nodes (n, 4) = the node and its face's three, weights (n, 3), k (n,) N/m,
-        k_t (n,) N/m the stick springs', 0 without them). The static tangent's contact part
+        they were: (nodes (n, 4) = the node and its face's three, weights (n, 3), k (n,) N/m the
+        secant F_n / g, k_t (n,) N/m the stick springs' (0 without them), k_normal (n,) N/m the
+        tangent dF_n / dg: k but for a closing layer, law.py). The static tangent's contact part
         (contact/stiffness.py): every spring in contact sticks there, as at the start of an
         unloading, where the tangential forces reverse."""
         x = np.ascontiguousarray(x, dtype=np.float64)
@@ -243,8 +247,9 @@ class GrainContact:
         active = np.flatnonzero(rec.active)
         s = term.surface
         nodes = np.column_stack([s.snodes[term.cand.run_snode[active]], s.tris[rec.tri[active]]])
-        k = rec.k[active].copy()
-        return nodes.astype(np.int64), rec.w[active].copy(), k, self.stick_ratio * k
+        k_normal = rec.k_tangent[active].copy()
+        return nodes.astype(np.int64), rec.w[active].copy(), rec.k[active].copy(), \
+            self.stick_ratio * k_normal, k_normal
 
     def state_arrays(self) -> dict:
         """What a checkpoint must keep: the counters, and the stick forces of the spring law.
@@ -281,11 +286,11 @@ class GrainContact:
                             rebuilds=self.rebuilds, edge_records=int(self.edge_records))
 
     def contacts(self):
-        """Active records as (surface node, triangle, gap m, k N/m), sorted by (node, body):
-        the same list the NumPy reference returns."""
+        """Active records as (surface node, triangle, gap m, k N/m the secant F_n / g), sorted
+        by (node, body): the same list the NumPy reference returns."""
         if self._x_build is None:
             return []
         rec = self.rec
         return [(int(self.surface.snodes[self.cand.run_snode[r]]), int(rec.tri[r]),
-                 math.sqrt(2.0 * rec.energy[r] / rec.k[r]), float(rec.k[r]))
+                 float(rec.gap[r]), float(rec.k[r]))
                 for r in np.flatnonzero(rec.active)]

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from .closest_point import _closest_point
+from .law import spring_force
 from .reference import TIE_TOLERANCE
 
 
@@ -27,8 +28,10 @@ class Records(NamedTuple):
     cand: np.ndarray         # (n_runs,) int64, the nearest candidate (index into cand.tri)
     w: np.ndarray            # (n_runs, 3) barycentric weights of the face point
     f: np.ndarray            # (n_runs, 3) N, force on the node
-    k: np.ndarray            # (n_runs,) N/m, spring stiffness
-    energy: np.ndarray       # (n_runs,) J, 1/2 k g^2
+    k: np.ndarray            # (n_runs,) N/m, spring stiffness: the secant F_n / g
+    k_tangent: np.ndarray    # (n_runs,) N/m, dF_n / dg (= k but for a closing layer, law.py)
+    gap: np.ndarray          # (n_runs,) m, g = |q - p|
+    energy: np.ndarray       # (n_runs,) J, the spring's (1/2 k g^2 but for a closing layer)
     power: np.ndarray        # (n_runs,) W, friction power (dissipated)
     clear_until: np.ndarray  # (n_runs,) m, travel up to which the record stays clear
     stick: np.ndarray        # (n_runs, 3) N, the stick spring's force on the node (spring law)
@@ -40,6 +43,7 @@ def new_records(n_runs: int) -> Records:
                    tri=np.full(n_runs, -1, dtype=np.int64),
                    cand=np.full(n_runs, -1, dtype=np.int64),
                    w=np.zeros((n_runs, 3)), f=np.zeros((n_runs, 3)), k=np.zeros(n_runs),
+                   k_tangent=np.zeros(n_runs), gap=np.zeros(n_runs),
                    energy=np.zeros(n_runs), power=np.zeros(n_runs),
                    clear_until=np.full(n_runs, -np.inf), stick=np.zeros((n_runs, 3)))
 
@@ -116,27 +120,29 @@ def narrow_phase(x, v, surface, cand, rec, moved, tri_moved, cap_coeff, reach2, 
     triangle's largest vertex displacement since the build (m); cap_coeff =
     beta^2 / (2 dt_solid^2) (0 = no stiffness cap); reach2 = reach^2 (m^2); travel: the summed
     largest surface-node displacement S so far (m). Friction (``friction`` = mu > 0): with
-    ``stick_ratio`` > 0 the spring law (a stick spring of k_t = stick_ratio k on the relative
-    tangential move v dt since the last step, capped at mu k g), else the velocity-regularized
-    law (``friction_velocity``, m/s); module :mod:`porous_eos.fem.contact`.
+    ``stick_ratio`` > 0 the spring law (a stick spring of k_t = stick_ratio dF_n/dg on the
+    relative tangential move v dt since the last step, capped at mu F_n), else the
+    velocity-regularized law (``friction_velocity``, m/s); module :mod:`porous_eos.fem.contact`.
 
     Plain Python around the kernel, which takes the arrays one by one: numba types a tuple
     argument element by element on every call (slower than the arrays' fast path), and
     (0.68) loses writes to arrays taken out of a tuple inside a prange loop."""
     _evaluate_runs(x, v, surface.tris, surface.tri_body, surface.snodes, cand.run_start,
-                   cand.run_snode, cand.tri, surface.k_node, surface.node_inv_mass,
-                   surface.body_inv_mass_max, cap_coeff, reach2, friction, friction_velocity,
-                   rec.active, rec.tri, rec.cand, rec.w, rec.f, rec.k, rec.energy, rec.power,
-                   travel, rec.clear_until, cand.dist, moved, tri_moved, cand.d2, stick_ratio,
-                   dt, rec.stick)
+                   cand.run_snode, cand.tri, surface.k_node, surface.k_layer, surface.closure,
+                   surface.node_inv_mass, surface.body_inv_mass_max, cap_coeff, reach2,
+                   friction, friction_velocity, rec.active, rec.tri, rec.cand, rec.w, rec.f,
+                   rec.k, rec.k_tangent, rec.gap, rec.energy, rec.power, travel,
+                   rec.clear_until, cand.dist, moved, tri_moved, cand.d2, stick_ratio, dt,
+                   rec.stick)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri, k_node,
-                   node_inv_mass, body_inv_mass_max, cap_coeff, reach2, friction,
-                   friction_velocity, run_active, run_tri, run_cand, run_w, run_f, run_k,
-                   run_energy, run_power, travel, run_clear_until, cand_dist, moved, tri_moved,
-                   cand_d2, stick_ratio, dt, run_stick):
+                   k_layer, closure, node_inv_mass, body_inv_mass_max, cap_coeff, reach2,
+                   friction, friction_velocity, run_active, run_tri, run_cand, run_w, run_f,
+                   run_k, run_k_tangent, run_gap, run_energy, run_power, travel,
+                   run_clear_until, cand_dist, moved, tri_moved, cand_d2, stick_ratio, dt,
+                   run_stick):
     """One contact record per run (surface node x other body): whether it is active, the face,
     the weights, the force on the node, the energy and the friction power. Parallel over runs,
     each run writing only its own record: race-free. The arrays of :func:`narrow_phase`, one by
@@ -150,7 +156,8 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
     entry the candidate (index into cand_tri) nearest at the record's last evaluation (-1:
     none), on exit the nearest now, and run_tri its face; cand_d2: scratch, one per
     candidate. stick_ratio, dt, run_stick: the spring law's k_t / k, the step (s) the
-    velocities move over, and each record's stick force on the node (N; in and out)."""
+    velocities move over, and each record's stick force on the node (N; in and out). k_node,
+    k_layer, closure: each node's penalty and layer and the layer's largest closure (law.py)."""
     tie_hi = 1.0 + TIE_TOLERANCE
     # a skipped face must be provably farther than the ties: a margin over round-off
     prune_hi = 1.0 + 1e3 * TIE_TOLERANCE
@@ -251,11 +258,11 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
             # behind it deeper than reach: ignored until it comes within reach
             run_clear_until[r] = travel + 0.5 * (gap - reach)
             continue
-        k = k_node[node]
-        if cap_coeff > 0.0:
-            k = min(k, cap_coeff / (node_inv_mass[node] + body_inv_mass_max[tri_body[t]]))
+        cap = cap_coeff / (node_inv_mass[node] + body_inv_mass_max[tri_body[t]]) \
+            if cap_coeff > 0.0 else np.inf
+        _, energy, k, k_tan = spring_force(gap, k_node[node], k_layer[node], closure, cap)
+        run_energy[r] = energy
         fx, fy, fz = k * (qx - px), k * (qy - py), k * (qz - pz)
-        run_energy[r] = 0.5 * k * best_d2
         if friction > 0.0 and best_d2 > 0.0:
             ux, uy, uz = (qx - px) / gap, (qy - py) / gap, (qz - pz) / gap
             vx = v[node, 0] - (bwa * v[ia, 0] + bwb * v[ib, 0] + bwc * v[ic, 0])
@@ -265,7 +272,8 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
             tx, ty, tz = vx - vn * ux, vy - vn * uy, vz - vn * uz
             if stick_ratio > 0.0:
                 fsx, fsy, fsz, lost = _stick_force(sx, sy, sz, ux, uy, uz, tx * dt, ty * dt,
-                                                   tz * dt, stick_ratio * k, friction * k * gap)
+                                                   tz * dt, stick_ratio * k_tan,
+                                                   friction * k * gap)
                 fx += fsx
                 fy += fsy
                 fz += fsz
@@ -281,22 +289,25 @@ def _evaluate_runs(x, v, tris, tri_body, snodes, run_start, run_snode, cand_tri,
         run_active[r] = 1
         run_tri[r] = t
         run_k[r] = k
+        run_k_tangent[r] = k_tan
+        run_gap[r] = gap
         run_w[r, 0], run_w[r, 1], run_w[r, 2] = bwa, bwb, bwc
         run_f[r, 0], run_f[r, 1], run_f[r, 2] = fx, fy, fz
 
 
 def scatter_forces(force, surface, cand, rec, stick_ratio=0.0):
     """Add the active records into force (N, in place): (energy J, friction power W, number of
-    active records). The energy is the penalty's 1/2 k g^2 and the stick springs'
-    |s|^2 / (2 k_t), k_t = stick_ratio k. Python around the kernel, as :func:`narrow_phase`."""
+    active records). The energy is the springs' (law.py) and the stick springs'
+    |s|^2 / (2 k_t), k_t = stick_ratio dF_n/dg. Python around the kernel, as
+    :func:`narrow_phase`."""
     return _scatter_forces(force, surface.tris, surface.snodes, cand.run_snode, rec.active,
-                           rec.tri, rec.w, rec.f, rec.energy, rec.power, rec.k, rec.stick,
-                           stick_ratio)
+                           rec.tri, rec.w, rec.f, rec.energy, rec.power, rec.k_tangent,
+                           rec.stick, stick_ratio)
 
 
 @njit(cache=True, error_model="numpy")
 def _scatter_forces(force, tris, snodes, run_snode, run_active, run_tri, run_w, run_f,
-                    run_energy, run_power, run_k, run_stick, stick_ratio):
+                    run_energy, run_power, run_k_tangent, run_stick, stick_ratio):
     """Add the active records into force (serial: face nodes are shared between runs; the
     active records are few; in record order, so the sums do not depend on the threads or the
     last build). Returns (energy, friction power, number of active records)."""
@@ -317,7 +328,7 @@ def _scatter_forces(force, tris, snodes, run_snode, run_active, run_tri, run_w, 
         energy += run_energy[r]
         if stick_ratio > 0.0:
             energy += 0.5 * (run_stick[r, 0] ** 2 + run_stick[r, 1] ** 2
-                             + run_stick[r, 2] ** 2) / (stick_ratio * run_k[r])
+                             + run_stick[r, 2] ** 2) / (stick_ratio * run_k_tangent[r])
         power += run_power[r]
         n_active += 1
     return energy, power, n_active

@@ -16,8 +16,10 @@ kernels against it on random configurations. The rules it implements are the con
   k (q - p) (the closest-point direction, which is the face normal inside the face), and
   -w_i k (q - p) goes to the face's node i with the barycentric weights w of q. Forces sum to
   zero and, as q = sum w_i x_i and the force is parallel to q - p, so do their moments.
-* Energy 1/2 k g^2 per node-body contact; -dE/dp is the force (q is the closest point, so the
-  derivative of g does not involve dq/dp).
+  With a rough layer (k_layer[p] > 0) the force's size is F(g) of :func:`normal_force`
+  instead, the cap bounding its tangent, and k its secant F / g.
+* Energy 1/2 k g^2 per node-body contact (with a closing layer :func:`normal_force`'s); -dE/dp
+  is the force (q is the closest point, so the derivative of g does not involve dq/dp).
 * Optional regularised Coulomb friction: with the relative velocity v_r = v_p - sum w_i v_i and
   its tangential part v_t, F_t = -mu k g v_t / sqrt(|v_t|^2 + v_eps^2), applied like the normal
   force; the dissipated power -F_t . v_t >= 0 (the velocity law).
@@ -27,11 +29,14 @@ kernels against it on random configurations. The rules it implements are the con
   by -k_t v_t dt (k_t = stick_ratio k, v_t dt the relative tangential move since the last
   step), and scaled back to mu k g where longer (a slip, which dissipates
   mu k g (|trial| - mu k g) / k_t); applied like the normal force, stored energy |s|^2 / 2 k_t.
+  With a rough layer k_t = stick_ratio dF/dg.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.integrate import quad
+from scipy.optimize import brentq
 
 #: Region codes of the closest point on a triangle (a, b, c) (Ericson, Real-Time Collision
 #: Detection, 2005, section 5.1.5): the face, three vertices, three edges.
@@ -89,9 +94,41 @@ def closest_point_on_triangle(p, a, b, c):
     return q, w, region
 
 
+def normal_force(gap, k_penalty, k_layer=0.0, closure=0.0, cap=np.inf):
+    """(F N, E J, secant F/g N/m, tangent dF/dg N/m) of a spring closed by ``gap`` (m): the
+    penalty (N/m, capped at ``cap``) in series with a rough layer of initial stiffness
+    ``k_layer`` (N/m, 0: none). With a largest closure ``closure`` (m, > 0) the layer is
+    hyperbolic, F = k_layer u / (1 - u/closure): F by root finding on gap = F / k_p + u(F),
+    E = integral of F dg by quadrature over F (dg = (1/k_p + du/dF) dF), the tangent from the
+    compliances, 1 / (1/k_p + du/dF). Else the two are linear springs in series, the cap
+    bounding their series value."""
+    if k_layer <= 0.0:
+        k = min(k_penalty, cap)
+        return k * gap, 0.5 * k * gap ** 2, k, k
+    if closure <= 0.0:
+        k = min(k_penalty * k_layer / (k_penalty + k_layer), cap)
+        return k * gap, 0.5 * k * gap ** 2, k, k
+    k_p = min(k_penalty, cap)
+
+    def layer_closure(force):       # u(F), the inverse of F = k_l u / (1 - u/U)
+        return force * closure / (k_layer * closure + force)
+
+    def layer_compliance(force):    # du/dF
+        return k_layer * closure ** 2 / (k_layer * closure + force) ** 2
+
+    if gap <= 0.0:
+        return 0.0, 0.0, k_p * k_layer / (k_p + k_layer), 1.0 / (1.0 / k_p + 1.0 / k_layer)
+    force = brentq(lambda f: f / k_p + layer_closure(f) - gap, 0.0, k_p * gap,
+                   xtol=1e-300, rtol=1e-15, maxiter=500)
+    # E = integral of F dg, dg = (1/k_p + du/dF) dF
+    energy = 0.5 * force ** 2 / k_p + quad(lambda f: f * layer_compliance(f), 0.0, force,
+                                           epsabs=0.0, epsrel=1e-13)[0]
+    return force, energy, force / gap, 1.0 / (1.0 / k_p + layer_compliance(force))
+
+
 def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_mass, dt_solid,
                    max_omega_dt, reach, friction=0.0, friction_velocity=1e-3, stick_ratio=0.0,
-                   dt=0.0, stick=None):
+                   dt=0.0, stick=None, k_layer=None, closure=0.0):
     """Brute-force penalty contact forces at positions x (n, 3) and velocities v (n, 3).
 
     tris (n_tris, 3) surface triangles (outward normal by the right-hand rule), tri_body
@@ -101,7 +138,8 @@ def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_ma
 
     Friction mu = ``friction``: the spring law where ``stick_ratio`` > 0 (``stick``: the
     stick forces of the step before, {(node, other body): (3,) N}; ``dt`` the step, s), else the
-    velocity law.
+    velocity law. ``k_layer`` (n,) N/m, ``closure`` m: each node's rough layer and its largest
+    closure (:func:`normal_force`; None: smooth).
 
     Returns dict: force (n, 3) N, energy J, friction_power W, contacts, a list of
     (surface node, triangle, gap, k) sorted by (node, body), and stick, the new stick forces.
@@ -134,20 +172,21 @@ def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_ma
             pseudo = np.einsum("i,ij->j", _angle_weights(x, tris[tied], w[tied]), unit_normal)
             if np.dot(p - q[t], pseudo) >= 0:
                 continue  # in front of body `other`'s surface at q: not inside it
-            k = k_node[node]
-            if dt_solid is not None:
-                k = min(k, max_omega_dt ** 2 / (dt_solid ** 2
-                                                * 2 * (node_inv_mass[node]
-                                                       + body_inv_mass_max[int(other)])))
+            cap = np.inf if dt_solid is None else \
+                max_omega_dt ** 2 / (dt_solid ** 2 * 2 * (node_inv_mass[node]
+                                                          + body_inv_mass_max[int(other)]))
+            _, spring_energy, k, k_tangent = normal_force(
+                np.sqrt(d2[t]), k_node[node], 0.0 if k_layer is None else k_layer[node],
+                closure, cap)
             f = k * (q[t] - p)
-            energy += 0.5 * k * d2[t]
+            energy += spring_energy
             if friction > 0 and d2[t] > 0:
                 gap = np.sqrt(d2[t])
                 n_hat = (q[t] - p) / gap
                 v_rel = v[node] - w[t] @ v[tris[t]]
                 v_t = v_rel - np.dot(v_rel, n_hat) * n_hat
                 if stick_ratio > 0:
-                    k_t, cap = stick_ratio * k, friction * k * gap
+                    k_t, cap = stick_ratio * k_tangent, friction * k * gap
                     s_old = np.asarray(stick.get((int(node), int(other)), np.zeros(3)), float)
                     s_turned = s_old - np.dot(s_old, n_hat) * n_hat
                     if np.linalg.norm(s_turned) > 0:
@@ -199,10 +238,14 @@ def broad_phase_pairs(x, tris, tri_body, snodes, snode_body, inflate):
     return pairs
 
 
-def edge_contact_forces(x, tris, tri_body, k_node, node_inv_mass, dt_solid, beta, reach):
+def edge_contact_forces(x, tris, tri_body, k_node, node_inv_mass, dt_solid, beta, reach,
+                        k_layer=None, closure=0.0):
     """The edge-to-edge pass of contact/edges.py, brute force over every pair of surface edges
     of different bodies: (forces (n_nodes, 3) N, energy J, number of crossed pairs). The
-    weight's ramps written out: ends from 1 to 2 |d|, planes from |d| / 4 to |d| / 2."""
+    weight's ramps written out: ends from 1 to 2 |d|, planes from |d| / 4 to |d| / 2. The
+    spring: the softest of the four ends' at no load (penalty k_node with layer k_layer, None:
+    smooth), with :func:`normal_force`'s law and cap."""
+    k_layer = np.zeros(len(k_node)) if k_layer is None else np.asarray(k_layer)
     x = np.asarray(x, dtype=np.float64)
     tris = np.asarray(tris)
     ends = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
@@ -243,16 +286,20 @@ def edge_contact_forces(x, tris, tri_body, k_node, node_inv_mass, dt_solid, beta
                                                                   0.0, 1.0)
             if weight <= 0.0:
                 continue
-            k = min(k_node[a0], k_node[a1], k_node[b0], k_node[b1])
+            soft = min((a0, a1, b0, b1), key=lambda i: normal_force(1.0, k_node[i],
+                                                                     k_layer[i])[2])
+            cap = np.inf
             if dt_solid is not None:
                 inv_m = max(node_inv_mass[a0], node_inv_mass[a1]) \
                     + max(node_inv_mass[b0], node_inv_mass[b1])
-                k = min(k, beta ** 2 / (2.0 * dt_solid ** 2 * inv_m))
+                cap = beta ** 2 / (2.0 * dt_solid ** 2 * inv_m)
+            _, spring_energy, k, _ = normal_force(gap, k_node[soft], k_layer[soft], closure,
+                                                  cap)
             k *= weight
             for node, w in ((a0, 1.0 - s), (a1, s)):
                 force[node] += w * k * d
             for node, w in ((b0, 1.0 - t), (b1, t)):
                 force[node] -= w * k * d
-            energy += 0.5 * k * (d @ d)
+            energy += weight * spring_energy
             crossed += 1
     return force, energy, crossed

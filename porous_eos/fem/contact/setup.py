@@ -22,15 +22,19 @@ class Surface(NamedTuple):
     snode_index: np.ndarray        # (n_nodes,) int64, node -> surface-node index (-1: none)
     tri_snode: np.ndarray          # (n_tris, 3) int64, the triangles' surface-node indices
     k_node: np.ndarray             # (n_nodes,) N/m, penalty stiffness (0 off the surface)
+    k_layer: np.ndarray            # (n_nodes,) N/m, rough layer's initial stiffness (0: none)
+    closure: float                 # m, the layer's largest closure (0: a linear layer)
     node_inv_mass: np.ndarray      # (n_nodes,) 1/kg
     body_inv_mass_max: np.ndarray  # (n_bodies,) 1/kg, of the lightest surface node per body
 
 
-def surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface=None) -> Surface:
+def surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface=None,
+                   closure=0.0) -> Surface:
     """The :class:`Surface` of triangles ``tris`` with bodies ``tri_body``, node bodies
     ``node_body``, face stiffness ``k_face`` (N/m) and lumped nodal masses (kg).
     ``k_interface`` (n_nodes,) N/m: each node's spring of a rough surface layer
-    (:func:`interface_node_stiffness`), in series with its penalty; None for smooth grains."""
+    (:func:`interface_node_stiffness`), in series with its penalty; None for smooth grains.
+    ``closure`` (m): the layer's largest closure, 0 for a linear layer (law.py)."""
     tris = np.ascontiguousarray(tris, dtype=np.int64)
     tri_body = np.ascontiguousarray(tri_body, dtype=np.int64)
     node_body = np.ascontiguousarray(node_body, dtype=np.int64)
@@ -41,10 +45,8 @@ def surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface=Non
     with np.errstate(divide="ignore"):
         node_inv_mass = np.where(node_mass > 0, 1.0 / node_mass, 0.0)
     k_node = node_stiffness(tris, k_face, len(node_body))
-    if k_interface is not None:
-        k_interface = np.asarray(k_interface, dtype=np.float64)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k_node = np.where(k_node > 0, k_node * k_interface / (k_node + k_interface), 0.0)
+    k_layer = np.zeros(len(node_body)) if k_interface is None else \
+        np.where(k_node > 0, np.asarray(k_interface, dtype=np.float64), 0.0)
     n_bodies = int(tri_body.max()) + 1 if len(tri_body) else 0
     body_inv_mass_max = np.zeros(n_bodies)
     np.maximum.at(body_inv_mass_max, tri_body.repeat(3), node_inv_mass[tris.ravel()])
@@ -53,6 +55,7 @@ def surface_arrays(tris, tri_body, node_body, k_face, node_mass, k_interface=Non
     snode_index[snodes] = np.arange(len(snodes))
     return Surface(tris=tris, tri_body=tri_body, snodes=snodes, snode_body=node_body[snodes],
                    snode_index=snode_index, tri_snode=snode_index[tris], k_node=k_node,
+                   k_layer=k_layer, closure=float(closure),
                    node_inv_mass=node_inv_mass, body_inv_mass_max=body_inv_mass_max)
 
 

@@ -2,18 +2,20 @@
 tangent (porous_eos.fem.tangent).
 
 An active record pushes its node p with k (q - p), q = sum_i w_i x_i the nearest point of the
-face. To first order in a displacement u, q - p changes by P (sum_i w_i u_i - u_p): with q inside
-the face P = n n^T (n the unit normal, (q - p) / |q - p|; q slides in the plane), with q on an
-edge of tangent t P = I - t t^T (q slides along the edge), at a vertex P = I. So each spring
-adds k c_a c_b P to the node blocks (a, b) of (p, face nodes), c = (-1, w_1, w_2, w_3). The
+face, k = F(g) / g the secant of its force law (contact/law.py). To first order in a
+displacement u, q - p changes by P (sum_i w_i u_i - u_p): with q inside the face P = n n^T (n
+the unit normal, (q - p) / |q - p|; q slides in the plane), with q on an edge of tangent t
+P = I - t t^T (q slides along the edge), at a vertex P = I. So each spring
+adds k c_a c_b P to the node blocks (a, b) of (p, face nodes), c = (-1, w_1, w_2, w_3), and
+for a nonlinear law (a closing rough layer) (dF/dg - k) c_a c_b n n^T, n = (q - p) / g. The
 turning of n or t under a move (a force times a rotation, relative size gap / h) is left out
 with the elements' initial-stress part. Friction's stick springs (the spring law) resist the
 relative move across u = (q - p) / |q - p|: they add k_t (I - u u^T), k_t their stiffness, to
 every spring in contact (at the start of an unloading every contact sticks). The velocity law
 adds nothing: its force follows the sliding velocity, and a state at rest has none.
 A crossed edge pair (contact/edges.py) is a spring on d = p_B - p_A = sum_i c_i x_i over the
-two edges' four nodes: it adds k c_a c_b n n^T, n = d / |d| (the closest points slide along
-their edges).
+two edges' four nodes: it adds k c_a c_b n n^T, n = d / |d|, k its weighted tangent w dF/d|d|
+(the closest points slide along their edges).
 """
 
 from __future__ import annotations
@@ -24,10 +26,12 @@ from ..element.stiffness import block_triplets
 
 
 def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: np.ndarray,
-                     k_tangential: np.ndarray | None = None):
+                     k_tangential: np.ndarray | None = None,
+                     k_normal: np.ndarray | None = None):
     """COO triplets (N/m) of springs between node ``nodes[:, 0]`` and the face point of
-    ``nodes[:, 1:]`` (barycentric ``weights``, (n, 3)), stiffness ``k`` (n,) N/m, and the
-    stick springs ``k_tangential`` (n,) N/m across them (None: none)."""
+    ``nodes[:, 1:]`` (barycentric ``weights``, (n, 3)), stiffness ``k`` (n,) N/m (the secant
+    F/g), the stick springs ``k_tangential`` (n,) N/m across them (None: none) and the
+    springs' tangent dF/dg ``k_normal`` (n,) N/m (None: k, a linear spring)."""
     p = x[nodes[:, 0]]
     corners = x[nodes[:, 1:]]
     q = np.einsum("ri,rij->rj", weights, corners)
@@ -52,6 +56,9 @@ def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: n
         projector[edge] = np.eye(3) - np.einsum("ri,rj->rij", t, t)
     projector[zeros == 2] = np.eye(3)
     spring = k[:, None, None] * projector
+    if k_normal is not None:
+        # F(g) along n: dF/dg across n's own direction, the secant F/g as n turns
+        spring += (k_normal - k)[:, None, None] * np.einsum("ri,rj->rij", n, n)
     if k_tangential is not None:
         spring += k_tangential[:, None, None] * (np.eye(3) - np.einsum("ri,rj->rij", n, n))
     return _coupled_triplets(nodes, np.column_stack([-np.ones(len(k)), weights]), spring)

@@ -8,6 +8,10 @@ contact:
   # unit area of contact, a traction t closes them by t / interface_stiffness (Pa/m); it is a
   # property of the surface, so it does not change with h as the penalty does
   interface_stiffness: 0.0
+  # The layer's largest closure u_max (m): with it the layer stiffens as it closes (the
+  # hyperbolic joint-closure law), so that beyond pore closure the grains meet as solids.
+  # 0 = a linear layer, which never closes
+  interface_closure: 0.0
   max_omega_dt: 1.4         # lets the stiffer springs act (at 0.8 the cap binds); needs
                             #   fem.time_step_safety <= 1/sqrt(1 + 1.4^2/4) = 0.819
   friction: 0.0             # frictionless by default
