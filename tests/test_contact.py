@@ -570,6 +570,13 @@ def test_bad_contact_config_is_one_line():
     with pytest.raises(ConfigError, match=r"^contact\.friction_stiffness: 1\.5 must be a number "
                                           r"> 0 and <= 1$"):
         load_config(overrides={"contact": {"friction_stiffness": 1.5}})
+    # a closure belongs to a layer
+    with pytest.raises(ConfigError, match=r"^contact\.interface_closure: 1e-06 m needs a rough "
+                                          r"layer, contact\.interface_stiffness > 0 Pa/m"):
+        load_config(overrides={"contact": {"interface_closure": 1e-6}})
+    assert load_config(overrides={"contact": {"interface_closure": 1e-6,
+                                              "interface_stiffness": 2e14}}) \
+        .contact.interface_closure == 1e-6
 
 
 def test_from_mesh_orients_an_inward_surface_outward():

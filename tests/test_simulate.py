@@ -223,6 +223,20 @@ def small_run(tmp_path_factory):
     return cfg, mesh, branches
 
 
+def _unloaded_beyond_closure(tmp_path, contact=None):
+    """The cubic packing loaded to 2850 kg/m^3 and unloaded from there, with the ``contact``
+    overrides: (its branch, c(rho_max) of the branch, the compressed solid's sqrt(K/rho))."""
+    cfg = _small_config(target_density=2850.0, rho_max=[2850.0])
+    if contact:
+        cfg = cfg.replace({"contact": contact})
+    mesh = mesh_packing(_cubic_packing(), cfg.mesh)
+    branch = sm.run_protocol(mesh, cfg, tmp_path, log=lambda *_: None).unloading[0]
+    speed = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
+                               cfg.fit.sound_speed_min_points)
+    assert branch.rho_max > 1.05 * cfg.material.density
+    return branch, speed, np.sqrt(cfg.material.bulk_modulus / branch.rho_max)
+
+
 @pytest.mark.slow
 def test_the_solid_slope_beyond_closure_is_the_solids(tmp_path):
     """Unloaded from beyond pore closure (rho_max 2850 kg/m^3, above the solid's 2650), the
@@ -230,17 +244,29 @@ def test_the_solid_slope_beyond_closure_is_the_solids(tmp_path):
     elastically, so what could soften the slope is the contact's own gap, a compliance in
     series with every grain. With the previous penalty (penalty_scale 1, max_omega_dt 0.8) it
     was 5.1 % low here, and 11.7 % low on the 20-grain draft RVE at L/12."""
-    cfg = _small_config(target_density=2850.0, rho_max=[2850.0])
-    mesh = mesh_packing(_cubic_packing(), cfg.mesh)
-    branch = sm.run_protocol(mesh, cfg, tmp_path, log=lambda *_: None).unloading[0]
-    speed = branch_sound_speed(branch, cfg.fit.sound_speed_drop_fraction,
-                               cfg.fit.sound_speed_min_points)
-    c_solid = np.sqrt(cfg.material.bulk_modulus / branch.rho_max)
-    assert branch.rho_max > 1.05 * cfg.material.density
+    branch, speed, c_solid = _unloaded_beyond_closure(tmp_path)
     assert speed.c == pytest.approx(c_solid, rel=0.03), (speed, c_solid)
     assert speed.error < 0.03 * c_solid
     # the static tangent of the same state (no stairs) gives the solid's slope too
     assert branch.attrs["top_tangent_sound_speed_m_s"] == pytest.approx(c_solid, rel=0.03)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("closure", [1.0e-6, 0.0], ids=["closing_layer", "linear_layer"])
+def test_only_a_rough_layer_that_closes_keeps_the_solid_slope_beyond_closure(tmp_path, closure):
+    """Rough grains (contact.interface_stiffness 2e14 Pa/m, the layer that brings c(rho_max)
+    onto SJOBO's at 2086-2300 kg/m^3, validation/results/rough_contact/) unloaded from
+    2850 kg/m^3 as above. A linear layer keeps its gap t / k_n in series with every grain at
+    any traction: c stays far below the solid's sqrt(K/rho). A layer that closes by at most
+    u_max = 1 um (contact.interface_closure, the hyperbolic law) stiffens into the penalty
+    alone, and c is the solid's within 3 %, as for smooth grains."""
+    branch, speed, c_solid = _unloaded_beyond_closure(
+        tmp_path, {"interface_stiffness": 2.0e14, "interface_closure": closure})
+    if closure:
+        assert speed.c == pytest.approx(c_solid, rel=0.03), (speed, c_solid)
+        assert branch.attrs["top_tangent_sound_speed_m_s"] == pytest.approx(c_solid, rel=0.03)
+    else:
+        assert speed.c < 0.9 * c_solid, (speed, c_solid)
 
 
 @pytest.mark.slow

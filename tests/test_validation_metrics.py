@@ -180,7 +180,7 @@ def test_the_readme_tables_are_the_committed_metrics():
 
 
 def test_the_rough_contact_tables_are_its_committed_metrics():
-    """validation/results/rough_contact/README.md's two tables are what
+    """validation/results/rough_contact/README.md's four tables are what
     validation/metrics_table.py makes of the folder's metrics.json files (its commands): a
     rebuilt result without a rewritten README fails here."""
     module = _validation_script("metrics_table")
@@ -194,5 +194,13 @@ def test_the_rough_contact_tables_are_its_committed_metrics():
                             (folder / "runs" / "penalty0.1_L24", "penalty 0.1, L/24"),
                             (folder / "runs" / "rough_L32", "rough 2e14, L/32")],
                            c_points={2146.8, 2300.0})
-    assert full in readme
-    assert partial in readme
+    closing_partial = module.table(
+        [(folder / "runs" / "closing_2e14_u1um_L24", "closing 2e14 / 1 µm, L/24"),
+         (folder / "runs" / "closing_2e14_u2um_L24", "closing 2e14 / 2 µm, L/24")],
+        c_points={2146.8, 2300.0})
+    closing_full = module.table(
+        [(folder / "runs" / "closing_5e13_u2.5um_L24", "closing 5e13 / 2.5 µm, L/24"),
+         (folder / "runs" / "closing_1e14_u2um_L24", "closing 1e14 / 2 µm, L/24"),
+         (folder / "runs" / "closing_2e14_u4um_L24", "closing 2e14 / 4 µm, L/24")])
+    for table in (full, partial, closing_partial, closing_full):
+        assert table in readme

@@ -21,6 +21,9 @@ RESULTS = (("paper", "calibrated paper (h = L/40)"),
            ("sjobo_converged", "converged calibration (h = L/32, 4-size band)"),
            ("standard", "standard (h = L/24)"),
            ("rough_contact", "rough grains, not calibrated (h = L/24, k_n = 2·10¹⁴ Pa/m)"),
+           ("rough_contact/runs/closing_5e13_u2.5um_L24",
+            "rough grains that close, not calibrated (h = L/24, k_n = 5·10¹³ Pa/m, "
+            "u_max = 2.5 µm)"),
            ("paper_uncalibrated", "uncalibrated paper (h = L/40, 2026-12-14)"))
 #: results whose c from the RVE's static tangent at rest gets a row of its own (the stairs'
 #: fit can leave a loose branch's c undetermined; the tangent is the independent measure)

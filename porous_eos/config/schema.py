@@ -148,8 +148,8 @@ class ContactConfig:
         "V volume of the tet that owns the face)", "-", min=0.0, min_exclusive=True, max=10.0)
     interface_stiffness: float = spec(
         "rough grains: normal stiffness per unit area of the grains' asperity layer, in series "
-        "with the penalty (an interface traction t closes the layer by t / this; the stick "
-        "spring follows the node's softened k); 0 = smooth grains, the penalty alone",
+        "with the penalty (a small interface traction t closes the layer by t / this; the stick "
+        "spring follows the softened contact); 0 = smooth grains, the penalty alone",
         "Pa/m", min=0.0)
     interface_closure: float = spec(
         "rough grains: the asperity layer's largest closure u_max, the hyperbolic law "
