@@ -196,7 +196,8 @@ def test_the_rough_contact_tables_are_its_committed_metrics():
                            c_points={2146.8, 2300.0})
     closing_partial = module.table(
         [(folder / "runs" / "closing_2e14_u1um_L24", "closing 2e14 / 1 µm, L/24"),
-         (folder / "runs" / "closing_2e14_u2um_L24", "closing 2e14 / 2 µm, L/24")],
+         (folder / "runs" / "closing_2e14_u2um_L24", "closing 2e14 / 2 µm, L/24"),
+         (folder / "runs" / "closing_1e14_u2um_L32", "closing 1e14 / 2 µm, L/32")],
         c_points={2146.8, 2300.0})
     closing_full = module.table(
         [(folder / "runs" / "closing_5e13_u2.5um_L24", "closing 5e13 / 2.5 µm, L/24"),
