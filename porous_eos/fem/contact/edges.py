@@ -104,8 +104,7 @@ def surface_edges(tris, tri_body, k_node, node_inv_mass, k_layer=None) -> Surfac
     nodes = np.ascontiguousarray(ends[first])
     k_node, node_inv_mass = np.asarray(k_node), np.asarray(node_inv_mass)
     k_layer = np.zeros(len(k_node)) if k_layer is None else np.asarray(k_layer, np.float64)
-    soft = initial_stiffness(k_node, k_layer)
-    softer = np.where(soft[nodes[:, 1]] < soft[nodes[:, 0]], nodes[:, 1], nodes[:, 0])
+    softer = _softer(k_node, k_layer, nodes)
     return SurfaceEdges(nodes=nodes,
                         faces=np.ascontiguousarray(np.column_stack([face[first],
                                                                     face[first + 1]])),
@@ -160,6 +159,14 @@ def _pair_distance2(x, ends, pairs, out):
         out[r] = segment_distance2(x, ends[a, 0], ends[a, 1], ends[b, 0], ends[b, 1])
 
 
+def _softer(k, k_layer, ends):
+    """Of each row's two ends (indices into k and k_layer), the one whose spring is softer at
+    no load (the first on a tie): the spring an edge takes from its two end nodes, and an
+    edge pair from its two edges."""
+    soft = initial_stiffness(k, k_layer)
+    return np.where(soft[ends[:, 1]] < soft[ends[:, 0]], ends[:, 1], ends[:, 0])
+
+
 def build_edge_pairs(x, edges: SurfaceEdges, inflate, cap_coeff) -> EdgePairs:
     """The pairs of edges of different bodies within ``inflate`` (m) of each other at x, with
     their springs (cap_coeff = beta^2 / (2 dt_solid^2); 0 = no cap)."""
@@ -185,8 +192,7 @@ def build_edge_pairs(x, edges: SurfaceEdges, inflate, cap_coeff) -> EdgePairs:
     d2 = np.empty(len(near))
     _pair_distance2(x, ends, near, d2)
     pairs = np.ascontiguousarray(near[d2 <= inflate * inflate])
-    soft = initial_stiffness(edges.k, edges.k_layer)
-    softer = np.where(soft[pairs[:, 1]] < soft[pairs[:, 0]], pairs[:, 1], pairs[:, 0])
+    softer = _softer(edges.k, edges.k_layer, pairs)
     n = len(pairs)
     cap = cap_coeff / (edges.inv_mass[pairs[:, 0]] + edges.inv_mass[pairs[:, 1]]) \
         if cap_coeff > 0.0 else np.full(n, np.inf)
@@ -218,8 +224,9 @@ def evaluate_edge_pairs(x, tris, ends, faces, pairs, k, k_layer, closure, cap, r
                         st, f, energy, k_tangent, travel, clear_until):
     """Each pair's state at positions x (module docstring), written into its own row of
     active, st, f, energy and k_tangent: race-free in parallel. k, k_layer, cap: each pair's
-    penalty, layer and cap, closure the layers' largest closure (law.py). A pair found farther than reach (segment
-    distance g) cannot come within it before the surface has travelled (g - reach) / 2
+    penalty, layer and cap, closure the layers' largest closure (law.py). A pair found farther
+    than reach (segment distance g) cannot come within it before the surface has travelled
+    (g - reach) / 2
     (``travel``: the summed largest surface-node move since the build, m): it is skipped
     until then (``clear_until``, m; -inf evaluates it)."""
     reach = np.sqrt(reach2)

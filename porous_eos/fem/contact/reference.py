@@ -172,12 +172,12 @@ def contact_forces(x, v, tris, tri_body, snodes, snode_body, k_node, node_inv_ma
             pseudo = np.einsum("i,ij->j", _angle_weights(x, tris[tied], w[tied]), unit_normal)
             if np.dot(p - q[t], pseudo) >= 0:
                 continue  # in front of body `other`'s surface at q: not inside it
-            cap = np.inf if dt_solid is None else \
+            stiffness_cap = np.inf if dt_solid is None else \
                 max_omega_dt ** 2 / (dt_solid ** 2 * 2 * (node_inv_mass[node]
                                                           + body_inv_mass_max[int(other)]))
             _, spring_energy, k, k_tangent = normal_force(
                 np.sqrt(d2[t]), k_node[node], 0.0 if k_layer is None else k_layer[node],
-                closure, cap)
+                closure, stiffness_cap)
             f = k * (q[t] - p)
             energy += spring_energy
             if friction > 0 and d2[t] > 0:
@@ -288,13 +288,13 @@ def edge_contact_forces(x, tris, tri_body, k_node, node_inv_mass, dt_solid, beta
                 continue
             soft = min((a0, a1, b0, b1), key=lambda i: normal_force(1.0, k_node[i],
                                                                      k_layer[i])[2])
-            cap = np.inf
+            stiffness_cap = np.inf
             if dt_solid is not None:
                 inv_m = max(node_inv_mass[a0], node_inv_mass[a1]) \
                     + max(node_inv_mass[b0], node_inv_mass[b1])
-                cap = beta ** 2 / (2.0 * dt_solid ** 2 * inv_m)
+                stiffness_cap = beta ** 2 / (2.0 * dt_solid ** 2 * inv_m)
             _, spring_energy, k, _ = normal_force(gap, k_node[soft], k_layer[soft], closure,
-                                                  cap)
+                                                  stiffness_cap)
             k *= weight
             for node, w in ((a0, 1.0 - s), (a1, s)):
                 force[node] += w * k * d

@@ -47,7 +47,8 @@ def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: n
     # q - p follows the face's normal motion only; on an edge, everything across the edge;
     # at a vertex, the vertex
     zeros = np.sum(weights == 0.0, axis=1)
-    projector = np.einsum("ri,rj->rij", n, n)
+    along_n = np.einsum("ri,rj->rij", n, n)
+    projector = along_n.copy()
     edge = np.flatnonzero(zeros == 1)
     if len(edge):
         ends = np.argsort(weights[edge] == 0.0, axis=1, kind="stable")[:, :2]
@@ -58,9 +59,9 @@ def spring_stiffness(x: np.ndarray, nodes: np.ndarray, weights: np.ndarray, k: n
     spring = k[:, None, None] * projector
     if k_normal is not None:
         # F(g) along n: dF/dg across n's own direction, the secant F/g as n turns
-        spring += (k_normal - k)[:, None, None] * np.einsum("ri,rj->rij", n, n)
+        spring += (k_normal - k)[:, None, None] * along_n
     if k_tangential is not None:
-        spring += k_tangential[:, None, None] * (np.eye(3) - np.einsum("ri,rj->rij", n, n))
+        spring += k_tangential[:, None, None] * (np.eye(3) - along_n)
     return _coupled_triplets(nodes, np.column_stack([-np.ones(len(k)), weights]), spring)
 
 
